@@ -1,0 +1,456 @@
+"""The reactive task planner: one call per control tick, one decision per robot.
+
+State is small and explicit (:class:`EngineState`): per robot its place in the monitor, its mode,
+where it grasped what, and the estimators of the trigger; per human the motion estimator. The
+same spec, the same state and the same observation always give the same decisions.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass, field
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from .model import FAR_AWAY, CompiledRobot, CompiledSubtask, Ctx, TaskModel
+from .monitor import environmental_features, monitor_at
+from .task import TaskSpec
+from .trigger import HumanMotion, RateEstimator, contribution_trigger
+from .types import (Decision, Mode, ModeSwitch, Observation, ObservationError, Phase,
+                    Presence, Tick)
+
+_PHASES = (None, Phase.APPROACH, Phase.MANIPULATE, Phase.LEAVE)
+# A robot reaches an object within tolerances.engage, and is only taken to have let go of it
+# beyond this many times that: a grasp is never exactly at the grasp point, and a feature that
+# switches at one threshold chatters (paper-notes N7).
+ENGAGE_HYSTERESIS = 2.0
+_INF = math.inf
+
+
+@dataclass
+class Cut:
+    """A cut-point being executed: phase j of subtask i, ranked by when it first ran."""
+
+    rank: float
+    i: int
+    j: int
+
+
+@dataclass
+class RobotState:
+    mode: Mode = Mode.AM
+    i: int = 0  # subtask; 0 is S^0, the start (Eq. 5)
+    j: int = 3
+    between: bool = True  # the leave of subtask i is complete; the next one has not started
+    idle: bool = False  # between, and no subtask is active (Eq. 8 gives none)
+    withdraw: bool = False
+    grip: bool = False
+    grasp: dict[int, tuple[tuple[float, ...], tuple[float, ...]]] = field(default_factory=dict)
+    completed: set[int] = field(default_factory=set)  # manipulate phase ended since activation
+    activated: dict[int, int] = field(default_factory=dict)  # subtask -> activation number
+    first_entry: dict[tuple[int, int], float] = field(default_factory=dict)
+    stop: tuple[float, ...] | None = None  # where the robot holds in HM
+    hm_rates: list[tuple[RateEstimator, object, bool]] = field(default_factory=list)
+    hm_last_contrib: float = -_INF
+    cut: Cut | None = None
+    interrupted_j: int = 3
+
+
+@dataclass
+class EngineState:
+    robots: list[RobotState]
+    humans: list[HumanMotion]
+    # object -> (activation number, target key) of the subtask that last took it on (Eq. 8)
+    latest_target: dict[int, tuple[int, tuple]] = field(default_factory=dict)
+    activations: int = 0
+    seen: set[int] = field(default_factory=set)  # objects that have been present
+    time: float = -_INF
+    ticks: int = 0
+
+
+class Engine:
+    """Human-aware reactive task planning for one task (Sec. III-IV).
+
+    >>> engine = Engine(spec)
+    >>> tick = engine.step(engine.observation(t, {"A1": ee, "H": hand, "B1": block, ...}))
+    >>> for d in tick.decisions: send(d.agent, d.target, d.grip)
+    """
+
+    def __init__(self, spec: TaskSpec) -> None:
+        self.spec = spec
+        self.model = TaskModel(spec)
+        m = self.model
+        self._optional = [m.index[o.name] for o in spec.objects if not o.present]
+        self._n_ent = len(m.entities)
+        self._tol = spec.tolerances
+        self._trig = spec.trigger
+        self._matrix = spec.reaction
+        self.reset()
+
+    # -- public API ------------------------------------------------------------------------
+
+    def reset(self) -> None:
+        """Back to the start of the task: every robot before its first subtask, in AM."""
+        m = self.model
+        self.state = EngineState(
+            robots=[RobotState() for _ in m.robots],
+            humans=[HumanMotion(self._trig) for _ in m.human_names],
+            seen={m.index[o.name] for o in self.spec.objects if o.present},
+        )
+
+    def snapshot(self) -> EngineState:
+        """A deep copy of the state (restore it with :meth:`restore`)."""
+        return copy.deepcopy(self.state)
+
+    def restore(self, state: EngineState) -> None:
+        self.state = copy.deepcopy(state)
+
+    @property
+    def entities(self) -> list[str]:
+        """Row order of :attr:`Observation.positions`."""
+        return self.model.entities
+
+    def observation(
+        self,
+        time: float,
+        positions: Mapping[str, Sequence[float]],
+        *,
+        humans: Mapping[str, Presence | str] | None = None,
+        orientations: Mapping[str, Sequence[float]] | None = None,
+        stamps: Mapping[str, float] | None = None,
+    ) -> Observation:
+        """Build an observation by name. An entity missing from ``positions`` is invalid
+        (for an object with ``present: false``, not yet added); a human missing from ``humans``
+        is TRACKED if it has a position, else ABSENT."""
+        names = self.model.entities
+        unknown = set(positions) - set(names)
+        if unknown:
+            raise ObservationError(f"unknown entities {sorted(unknown)}; this task has {names}")
+        pos = np.full((len(names), 3), np.nan)
+        valid = np.zeros(len(names), dtype=bool)
+        for k, n in enumerate(names):
+            if n in positions:
+                pos[k] = positions[n]
+                valid[k] = True
+        pres = []
+        for h in self.model.human_names:
+            p = (humans or {}).get(h)
+            if p is None:
+                p = Presence.TRACKED if h in positions else Presence.ABSENT
+            pres.append(Presence(p))
+        quat = None
+        if orientations:
+            quat = np.tile(np.array([1.0, 0.0, 0.0, 0.0]), (len(names), 1))
+            for n, q in orientations.items():
+                quat[self.model.index[n]] = q
+        st = None
+        if stamps:
+            st = np.full(len(names), float(time))
+            for n, s in stamps.items():
+                st[self.model.index[n]] = s
+        return Observation(time=float(time), positions=pos, valid=valid, orientations=quat,
+                           humans=tuple(pres), stamps=st)
+
+    def monitor(self, agent: str) -> tuple[int, ...]:
+        """m_k (Eq. 9) of one robot: one-hot at the phase it executes, zeros when idle."""
+        k = self.model.robot_names.index(agent)
+        rs = self.state.robots[k]
+        n = len(self.model.robots[k].subtasks)
+        if rs.between:
+            return monitor_at(n, None, None)
+        return monitor_at(n, rs.i, rs.j)
+
+    def step(self, obs: Observation) -> Tick:
+        """Advance one control tick: observation in, one decision per robot out."""
+        s = self.state
+        m = self.model
+        t = obs.time
+        if obs.positions.shape[0] != self._n_ent:
+            raise ObservationError(f"positions has {obs.positions.shape[0]} rows; this task has "
+                                   f"{self._n_ent} entities {m.entities}")
+        if t <= s.time:
+            raise ObservationError(f"time must increase: {t} after {s.time}")
+        s.time = t
+        s.ticks += 1
+        pos = obs.positions
+        P = pos.tolist()
+        finite = np.isfinite(pos).all(axis=1)
+        if obs.valid is None and finite.all():
+            bad: frozenset[int] | set[int] = frozenset()
+        else:
+            ok = finite if obs.valid is None else (finite & obs.valid)
+            bad = set(np.flatnonzero(~ok).tolist())
+            for b in bad:
+                P[b] = FAR_AWAY
+        if self._optional:
+            for o in self._optional:
+                if o not in bad:
+                    s.seen.add(o)
+        Q = obs.orientations.tolist() if obs.orientations is not None else None
+        # h_s: any human moving, or unknown (Eq. 10 with the fail-safe reading).
+        moving = False
+        presence = obs.humans
+        stamps = obs.stamps
+        max_age = self._trig.max_pose_age
+        for h, idx in enumerate(m.human_idx):
+            pr = presence[h] if presence is not None else Presence.TRACKED
+            hm = s.humans[h]
+            if pr is Presence.ABSENT:
+                P[idx] = FAR_AWAY
+                hm.absent()
+            elif (pr is Presence.UNKNOWN or idx in bad
+                  or (stamps is not None and t - float(stamps[idx]) > max_age)):
+                P[idx] = FAR_AWAY
+                moving = hm.unknown(t) or moving
+            else:
+                moving = hm.update(P[idx], t) or moving
+        ctx = Ctx(P, Q)
+        switches: list[ModeSwitch] = []
+        decisions = tuple(self._robot(k, ctx, t, moving, bad, switches)
+                          for k in range(m.n_robots))
+        return Tick(decisions, tuple(switches))
+
+    # -- per robot ----------------------------------------------------------------------------
+
+    def _robot(self, k: int, ctx: Ctx, t: float, moving: bool, bad, switches: list) -> Decision:
+        rs = self.state.robots[k]
+        cr = self.model.robots[k]
+        invalid = bool(bad) and self._invalid(k, cr, rs, bad)
+        if rs.mode is Mode.AM:
+            if moving or invalid:
+                reason = "pose-invalid" if invalid else "human-moving"
+                self._enter_hm(k, cr, rs, ctx, t, invalid)
+                switches.append(ModeSwitch(cr.name, t, Mode.HM, reason))
+                return self._hold(cr, rs, reason)
+            return self._progress(k, cr, rs, ctx, t)
+        # In HM the robot stands still, so every change of its manipulate features comes from
+        # the other agents: that is h_e (paper-notes N6).
+        if rs.hm_rates and not invalid:
+            rates = [(est.update(fn(ctx), t), dec) for est, fn, dec in rs.hm_rates]
+            if contribution_trigger(rates, self._trig.rate_eps):
+                rs.hm_last_contrib = t
+        h_e = t - rs.hm_last_contrib < self._trig.settle
+        if moving or invalid or h_e:
+            reason = ("pose-invalid" if invalid else "human-moving" if moving
+                      else "human-contributing")
+            return self._hold(cr, rs, reason)
+        switches.append(self._cut_point(k, cr, rs, ctx, t))
+        return self._progress(k, cr, rs, ctx, t)
+
+    def _invalid(self, k: int, cr: CompiledRobot, rs: RobotState, bad) -> bool:
+        if k in bad:
+            return True
+        if rs.between:
+            deps = cr.start_deps if rs.i == 0 else frozenset()
+        else:
+            deps = cr.subtasks[rs.i - 1].deps
+        humans = self.model.human_idx
+        seen = self.state.seen
+        for d in deps:
+            if d in bad and d not in humans and (d in seen):
+                return True
+        return False
+
+    def _enter_hm(self, k: int, cr: CompiledRobot, rs: RobotState, ctx: Ctx, t: float,
+                  invalid: bool) -> None:
+        rs.mode = Mode.HM
+        rs.cut = None
+        rs.interrupted_j = rs.j
+        p = ctx.P[k]
+        rs.stop = tuple(p) if p is not FAR_AWAY else rs.stop
+        rs.hm_rates = []
+        rs.hm_last_contrib = -_INF
+        if rs.between or invalid:
+            return
+        st = cr.subtasks[rs.i - 1]
+        tp = self._trig
+        d2 = (lambda c, st=st: math.dist(c.P[st.obj], st.target_now(c)))
+        feats = [(d2, True)] + list(st.rbar2_literals)
+        rs.hm_rates = [(RateEstimator(fn(ctx), t, tp.tau_fast, tp.tau_slow), fn, dec)
+                       for fn, dec in feats]
+
+    def _hold(self, cr: CompiledRobot, rs: RobotState, reason: str) -> Decision:
+        if rs.idle:
+            return Decision(cr.name, Mode.HM, None, None, True, rs.stop, rs.grip, reason)
+        phase = Phase.LEAVE if rs.between else _PHASES[rs.j]
+        return Decision(cr.name, Mode.HM, rs.i, phase, True, rs.stop, rs.grip, reason)
+
+    def _cut_point(self, k: int, cr: CompiledRobot, rs: RobotState, ctx: Ctx, t: float
+                   ) -> ModeSwitch:
+        """HM -> AM: the cut-point j_k^* and the next subtask i_k^* (Eq. 11-13, Table I)."""
+        rs.mode = Mode.AM
+        rs.hm_rates = []
+        if rs.between:
+            return ModeSwitch(cr.name, t, Mode.AM, "resume")
+        i = rs.i
+        st = cr.subtasks[i - 1]
+        P = ctx.P
+        tol = self._tol
+        pending = self._pending(st, ctx, rs.completed)
+        robot_far = math.dist(P[k], st.engage(ctx)) > ENGAGE_HYSTERESIS * tol.engage
+        humans_far = True
+        for h in self.model.human_idx:
+            hp = P[h]
+            for pt in st.object_points:
+                if math.dist(hp, pt(ctx)) <= tol.contact:
+                    humans_far = False
+        i_star = self._choose(k, cr, ctx)
+        f = environmental_features(pending, robot_far, humans_far, i, i_star)
+        diag = self._matrix.diag(f)
+        j = self._matrix.phase(f)
+        rs.withdraw = (j == 1 and f[1] == 0)
+        if rs.withdraw and i not in rs.grasp:
+            o = self.spec.objects[self.model.object_names.index(st.obj_name)]
+            rs.grasp[i] = (o.position, tuple(a + b for a, b in zip(o.position, st.offset)))
+        rs.j = j
+        rs.first_entry.setdefault((i, j), t)
+        rank = rs.first_entry[(i, j)] if (i, j) in rs.first_entry else _INF
+        rs.cut = Cut(rank if rank < t else _INF, i, j)
+        return ModeSwitch(cr.name, t, Mode.AM, "cut-point", f, diag, i, j, i_star)
+
+    # -- automatic mode ---------------------------------------------------------------------
+
+    def _pending(self, st: CompiledSubtask, ctx: Ctx, completed: set[int]) -> bool:
+        """r_k^{i2} ∨ r̄_k^{i2}: the manipulation of S_k^i still has to happen.
+
+        r̄ only keeps a subtask pending until its manipulate phase has ended once: a hold that
+        the other arm no longer needs is not re-opened when that arm moves on; only the
+        geometry (the object off its target) re-opens a finished subtask (paper-notes N3).
+        """
+        if math.dist(ctx.P[st.obj], st.target_now(ctx)) > self._tol.target:
+            return True
+        fn = st.rbar[1]
+        return fn is not None and st.i not in completed and fn(ctx)
+
+    def _choose(self, k: int, cr: CompiledRobot, ctx: Ctx) -> int | None:
+        """i_k^* = argmax_i a_k^i (Eq. 8, 13): the first subtask whose goal is pending while
+        the one before it is met. An object not yet added takes no part; nor does a subtask
+        whose object a subtask activated after it has given another target (it is silenced)."""
+        s = self.state
+        rs = s.robots[k]
+        completed = rs.completed
+        prev = False
+        for st in cr.subtasks:
+            o = st.obj
+            if o not in s.seen:
+                prev = False
+                continue
+            last = s.latest_target.get(o)
+            mine = rs.activated.get(st.i)
+            if (last is not None and mine is not None and last[0] > mine
+                    and last[1] != st.target_key):
+                prev = False
+                continue
+            pending = self._pending(st, ctx, completed)
+            if pending and not prev:
+                return st.i
+            prev = pending
+        return None
+
+    def _set(self, rs: RobotState, j: int, t: float) -> None:
+        rs.j = j
+        rs.first_entry.setdefault((rs.i, j), t)
+
+    def _progress(self, k: int, cr: CompiledRobot, rs: RobotState, ctx: Ctx, t: float
+                  ) -> Decision:
+        """Eq. (6)-(9) in AM, from the robot's place in the monitor."""
+        P = ctx.P
+        x = P[k]
+        tol = self._tol
+        dist = math.dist
+        if rs.cut is not None:
+            cut = rs.cut
+            if rs.between or rs.i != cut.i or rs.j != cut.j:
+                rs.cut = None
+            else:
+                for m, other in enumerate(self.state.robots):
+                    oc = other.cut
+                    if m != k and oc is not None and oc.rank < cut.rank and other.mode is Mode.AM:
+                        return Decision(cr.name, Mode.AM, rs.i, _PHASES[rs.interrupted_j], True,
+                                        rs.stop, rs.grip, "cut-point-order", False)
+        for _ in range(12):
+            if rs.between:
+                c = rs.i
+                if c == 0 and cr.start is not None and cr.start(ctx):
+                    rs.grip = False
+                    return Decision(cr.name, Mode.AM, 0, Phase.LEAVE, True, cr.home, False)
+                nxt = self._choose(k, cr, ctx)
+                home = cr.home if c == 0 else cr.subtasks[c - 1].home
+                if nxt is None:
+                    rs.grip = False
+                    rs.idle = True
+                    return Decision(cr.name, Mode.AM, None, None, False, home, False, "done")
+                rs.idle = False
+                gate = cr.start if nxt == 1 else cr.subtasks[nxt - 2].rbar[2]
+                if gate is not None and gate(ctx):
+                    rs.grip = False
+                    rs.j = 3
+                    return Decision(cr.name, Mode.AM, c, Phase.LEAVE, True, home, False)
+                rs.i, rs.between, rs.withdraw = nxt, False, False
+                rs.completed.discard(nxt)
+                es = self.state
+                es.activations += 1
+                rs.activated[nxt] = es.activations
+                st = cr.subtasks[nxt - 1]
+                es.latest_target[st.obj] = (es.activations, st.target_key)
+                self._set(rs, 1, t)
+                continue
+            st = cr.subtasks[rs.i - 1]
+            j = rs.j
+            if j == 1:
+                if rs.withdraw:
+                    obj_at, ee_at = rs.grasp[rs.i]
+                    if dist(P[st.obj], obj_at) <= tol.target:
+                        rs.withdraw = False
+                        self._set(rs, 3, t)
+                        continue
+                    rs.grip = True
+                    return Decision(cr.name, Mode.AM, rs.i, Phase.APPROACH, False, ee_at, True,
+                                    "", True)
+                eng = st.engage(ctx)
+                r1 = dist(x, eng) > tol.engage
+                rb = st.rbar[0]
+                rb1 = rb is not None and rb(ctx)
+                if not r1 and not rb1:
+                    rs.grasp[rs.i] = (tuple(P[st.obj]), tuple(x))
+                    self._set(rs, 2, t)
+                    continue
+                rs.grip = st.grasps and not r1
+                # Engaged and held by r̄: stay put. Chasing the grasp point of an object one is
+                # holding would drag it along (the grasp is never exactly at the point).
+                aim = tuple(eng) if r1 else tuple(x)
+                return Decision(cr.name, Mode.AM, rs.i, Phase.APPROACH, not r1, aim, rs.grip)
+            if j == 2:
+                r1 = dist(x, st.engage(ctx)) > ENGAGE_HYSTERESIS * tol.engage
+                rb = st.rbar[0]
+                if r1 or (rb is not None and rb(ctx)):
+                    # Ω_22 closed again: the robot lost the object (Eq. 6 without the latch).
+                    self._set(rs, 1, t)
+                    continue
+                r2 = dist(P[st.obj], st.target_now(ctx)) > tol.target
+                rb = st.rbar[1]
+                rb2 = rb is not None and rb(ctx)
+                if not r2 and not rb2:
+                    rs.completed.add(rs.i)
+                    self._set(rs, 3, t)
+                    continue
+                rs.grip = st.grasps
+                # Drive the object, not the hand, to its target: the grasp is never exactly at
+                # the grasp point, and d^{i2} is what the phase has to bring to zero.
+                o = P[st.obj]
+                tg = st.target_now(ctx)
+                aim = (x[0] + tg[0] - o[0], x[1] + tg[1] - o[1], x[2] + tg[2] - o[2])
+                return Decision(cr.name, Mode.AM, rs.i, Phase.MANIPULATE, not r2, aim, rs.grip)
+            # j == 3
+            r3 = dist(x, st.home) > tol.home
+            rb = st.rbar[2]
+            rb3 = rb is not None and rb(ctx)
+            if not r3 and not rb3:
+                rs.between = True
+                rs.withdraw = False
+                continue
+            rs.grip = False
+            return Decision(cr.name, Mode.AM, rs.i, Phase.LEAVE, not r3, st.home, False)
+        raise RuntimeError(f"{cr.name}: the monitor did not settle in one tick (spec loop?)")

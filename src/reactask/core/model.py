@@ -1,0 +1,413 @@
+"""A task spec compiled for ticking: entity indices, grasp points and r̄ as closures.
+
+Predicates available in r̄ expressions (``S`` is a subtask reference ``ROBOT.i``, ``P`` a point:
+an object ``name``, an object handle ``name.handle``, a subtask ``ROBOT.i`` (its object's grasp
+point), a robot or a human; ``AGENT`` is a robot, a human, or ``human`` for any human):
+
+    far(AGENT, P) / near(AGENT, P)       1(||x - p||) and its negation
+    off_target(S) / at_target(S)         1(d^{i2}) of S and its negation
+    away_from_home(S) / at_home(S)       1(d^{i3}) of S and its negation
+    touched(P) / untouched(P)            some agent other than the robot evaluating is at P
+    r(ROBOT, i, j)                       r_k^{ij} of Eq. (2), in the paper's notation
+    c(ROBOT, i)                          c(o_k^i) of Eq. (17), read as "touched" (paper-notes)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Callable
+
+from . import expr as E
+
+if TYPE_CHECKING:
+    from .task import RobotSpec, SubtaskSpec, TaskSpec
+
+Vec3 = tuple[float, float, float]
+FAR_AWAY: Vec3 = (1e9, 1e9, 1e9)  # where an absent human is: every distance to it is "far"
+
+
+class Ctx:
+    """Per-tick geometry: positions (and orientations) as Python lists, for cheap access."""
+
+    __slots__ = ("P", "Q")
+
+    def __init__(self, P: list, Q: list | None) -> None:
+        self.P = P
+        self.Q = Q
+
+
+PointFn = Callable[[Ctx], "list[float] | tuple[float, ...]"]
+DistFn = Callable[[Ctx], float]
+BoolFn = Callable[[Ctx], bool]
+
+
+def rotate(q, v) -> tuple[float, float, float]:
+    """Rotate vector v by unit quaternion q = (w, x, y, z)."""
+    w, x, y, z = q
+    vx, vy, vz = v
+    tx = 2.0 * (y * vz - z * vy)
+    ty = 2.0 * (z * vx - x * vz)
+    tz = 2.0 * (x * vy - y * vx)
+    return (vx + w * tx + (y * tz - z * ty),
+            vy + w * ty + (z * tx - x * tz),
+            vz + w * tz + (x * ty - y * tx))
+
+
+def _point(idx: int, offset: Vec3) -> PointFn:
+    if offset == (0.0, 0.0, 0.0):
+        return lambda c: c.P[idx]
+
+    def fn(c: Ctx):
+        p = c.P[idx]
+        off = offset if c.Q is None else rotate(c.Q[idx], offset)
+        return (p[0] + off[0], p[1] + off[1], p[2] + off[2])
+
+    return fn
+
+
+def _dist(a: PointFn, b: PointFn) -> DistFn:
+    dist = math.dist
+    return lambda c: dist(a(c), b(c))
+
+
+def _dist_fixed(a: PointFn, b: Vec3) -> DistFn:
+    dist = math.dist
+    return lambda c: dist(a(c), b)
+
+
+# Compiled Boolean trees: ("const", v) | ("leaf", dist, tol, far) | ("not", t) | ("and", ts) |
+# ("or", ts). A leaf is 1(dist - tol) when far, its negation otherwise.
+Tree = tuple
+
+
+def _to_fn(t: Tree) -> BoolFn:
+    kind = t[0]
+    if kind == "const":
+        v = bool(t[1])
+        return lambda c: v
+    if kind == "leaf":
+        _, d, tol, far = t
+        if far:
+            return lambda c: d(c) > tol
+        return lambda c: d(c) <= tol
+    if kind == "not":
+        f = _to_fn(t[1])
+        return lambda c: not f(c)
+    fs = tuple(_to_fn(x) for x in t[1])
+    if kind == "and":
+        if len(fs) == 2:
+            a, b = fs
+            return lambda c: a(c) and b(c)
+
+        def all_(c: Ctx) -> bool:
+            for f in fs:
+                if not f(c):
+                    return False
+            return True
+
+        return all_
+    if len(fs) == 2:
+        a, b = fs
+        return lambda c: a(c) or b(c)
+
+    def any_(c: Ctx) -> bool:
+        for f in fs:
+            if f(c):
+                return True
+        return False
+
+    return any_
+
+
+def _literals(t: Tree, negated: bool, out: list) -> None:
+    """Distances in t, each with whether a *decrease* of it is the 'contributing' change.
+
+    Eq. (10) counts 1(-φ̇) for a feature that enters positively; the note after it flips the sign
+    for a feature under a NOT.
+    """
+    kind = t[0]
+    if kind == "leaf":
+        out.append((t[1], t[3] != negated))
+    elif kind == "not":
+        _literals(t[1], not negated, out)
+    elif kind in ("and", "or"):
+        for x in t[1]:
+            _literals(x, negated, out)
+
+
+@dataclass
+class CompiledSubtask:
+    """S_k^i with everything resolved to indices and closures."""
+
+    robot: int  # entity index of the robot
+    i: int  # 1-based
+    spec: "SubtaskSpec"
+    obj: int  # entity index of the object
+    obj_name: str
+    offset: Vec3
+    engage: PointFn  # grasp/contact point of the object: o_k^i in d^{i1}
+    target: Vec3  # o_k^{i*} (object origin); an offset in ``rel``'s frame when that is set
+    target_engage: Vec3  # where the end effector is when the object is at its target
+    home: Vec3  # y_k^i
+    grasps: bool
+    rbar: tuple[BoolFn | None, BoolFn | None, BoolFn | None]
+    rbar2_literals: tuple[tuple[DistFn, bool], ...]  # φ_l of r̄^{i2}, for h_e (Eq. 10)
+    deps: frozenset[int]  # entity indices whose poses the features read
+    object_points: tuple[PointFn, ...]  # origin and handles, for a human's distance (f3)
+    rel: int | None = None  # entity index of the object the target is relative to
+    target_key: tuple = ()  # what "the same target" means for Eq. (8)'s silencing
+
+    def target_now(self, c: Ctx) -> Vec3:
+        """o_k^{i*} at this tick (moves with ``rel`` when the target is relative)."""
+        if self.rel is None:
+            return self.target
+        p = c.P[self.rel]
+        off = self.target if c.Q is None else rotate(c.Q[self.rel], self.target)
+        return (p[0] + off[0], p[1] + off[1], p[2] + off[2])
+
+    def target_engage_now(self, c: Ctx) -> Vec3:
+        if self.rel is None:
+            return self.target_engage
+        t = self.target_now(c)
+        d = self.target_engage
+        base = self.target
+        return (t[0] + d[0] - base[0], t[1] + d[1] - base[1], t[2] + d[2] - base[2])
+
+
+@dataclass
+class CompiledRobot:
+    name: str
+    idx: int
+    home: Vec3
+    subtasks: list[CompiledSubtask]
+    start: BoolFn | None  # r̄^{03}
+    start_deps: frozenset[int] = field(default_factory=frozenset)
+
+
+class TaskModel:
+    """A :class:`TaskSpec` resolved to entity indices (robots, then humans, then objects)."""
+
+    def __init__(self, spec: "TaskSpec") -> None:
+        from .task import SpecError
+
+        self.spec = spec
+        self.robot_names = [r.name for r in spec.robots]
+        self.human_names = [h.name for h in spec.humans]
+        self.object_names = [o.name for o in spec.objects]
+        self.entities: list[str] = self.robot_names + self.human_names + self.object_names
+        self.index = {name: k for k, name in enumerate(self.entities)}
+        self.n_robots = len(self.robot_names)
+        self.human_idx = list(range(self.n_robots, self.n_robots + len(self.human_names)))
+        self.object_idx = list(range(self.n_robots + len(self.human_names), len(self.entities)))
+        self.objects = {o.name: o for o in spec.objects}
+        self._robot_specs = {r.name: r for r in spec.robots}
+        self._SpecError = SpecError
+        tol = spec.tolerances
+        self.tol = tol
+        # Pass 1: geometry of every subtask (needed to resolve references in pass 2).
+        self._geom: dict[tuple[str, int], tuple[PointFn, Vec3, Vec3, Vec3, int]] = {}
+        for r in spec.robots:
+            for i, s in enumerate(r.subtasks, start=1):
+                o = self.objects[s.object]
+                off = o.handles[s.handle] if s.handle else (0.0, 0.0, 0.0)
+                oi = self.index[s.object]
+                tgt_eng = tuple(a + b for a, b in zip(s.target, rotate(o.orientation, off)))
+                self._geom[(r.name, i)] = (_point(oi, off), s.target, tgt_eng,
+                                           s.home or r.home, oi)
+        self.robots: list[CompiledRobot] = []
+        for k, r in enumerate(spec.robots):
+            subs = []
+            for i, s in enumerate(r.subtasks, start=1):
+                subs.append(self._compile_subtask(k, r, i, s))
+            start_fn, start_deps = None, frozenset()
+            if r.start is not None:
+                tree, deps = self._compile_term(k, r.start, f"robots.{r.name}.start")
+                start_fn, start_deps = _to_fn(tree), frozenset(deps)
+            self.robots.append(CompiledRobot(r.name, k, r.home, subs, start_fn, start_deps))
+
+    # -- compilation -----------------------------------------------------------------------
+
+    def _compile_subtask(self, k: int, r: "RobotSpec", i: int, s: "SubtaskSpec"
+                         ) -> CompiledSubtask:
+        engage, target, tgt_eng, home, oi = self._geom[(r.name, i)]
+        o = self.objects[s.object]
+        off = o.handles[s.handle] if s.handle else (0.0, 0.0, 0.0)
+        deps = {k, oi}
+        fns: list[BoolFn | None] = []
+        lits: list[tuple[DistFn, bool]] = []
+        for j, term in enumerate(s.collaboration, start=1):
+            if term is None:
+                fns.append(None)
+                continue
+            name = ("approach", "manipulate", "leave")[j - 1]
+            tree, d = self._compile_term(k, term, f"robots.{r.name}.subtasks[{i}].{name}")
+            deps |= d
+            fns.append(_to_fn(tree))
+            if j == 2:
+                _literals(tree, False, lits)
+        rel = None
+        if s.relative_to is not None:
+            rel = self.index[s.relative_to]
+            deps.add(rel)
+        points = [_point(oi, (0.0, 0.0, 0.0))] + [_point(oi, h) for h in o.handles.values()]
+        return CompiledSubtask(
+            robot=k, i=i, spec=s, obj=oi, obj_name=s.object, offset=off, engage=engage,
+            target=target, target_engage=tgt_eng, home=home, grasps=s.pattern.grasps,
+            rbar=(fns[0], fns[1], fns[2]), rbar2_literals=tuple(lits), deps=frozenset(deps),
+            object_points=tuple(points), rel=rel,
+            target_key=(s.relative_to, tuple(round(v, 4) for v in s.target)))
+
+    def _compile_term(self, k: int, term, path: str) -> tuple[Tree, set[int]]:
+        try:
+            tree = E.parse(term.text)
+        except E.ExprError as e:
+            raise self._SpecError(path, f"bad expression {term.text!r} at column "
+                                        f"{e.column + 1}: {e.message}") from None
+        deps: set[int] = set()
+        compiled = self._compile(tree, k, deps, path, term.text)
+        if term.until:
+            compiled = ("not", compiled)
+        return compiled, deps
+
+    def _compile(self, e: E.Expr, k: int, deps: set[int], path: str, text: str) -> Tree:
+        if isinstance(e, E.Const):
+            return ("const", e.value)
+        if isinstance(e, E.Not):
+            inner = self._compile(e.item, k, deps, path, text)
+            if inner[0] == "leaf":
+                return ("leaf", inner[1], inner[2], not inner[3])
+            return ("not", inner)
+        if isinstance(e, (E.And, E.Or)):
+            kind = "and" if isinstance(e, E.And) else "or"
+            return (kind, tuple(self._compile(x, k, deps, path, text) for x in e.items))
+        try:
+            return self._call(e, k, deps)
+        except _RefError as err:
+            raise self._SpecError(path, f"in {text!r} at column {e.column + 1}: {err}") from None
+
+    def _call(self, e: E.Call, k: int, deps: set[int]) -> Tree:
+        name, args = e.name, e.args
+        tol = self.tol
+
+        def need(n: int) -> None:
+            if len(args) != n:
+                raise _RefError(f"{name}() takes {n} argument{'s' if n > 1 else ''}, "
+                                f"got {len(args)}")
+
+        if name in ("far", "near"):
+            need(2)
+            return self._agent_near(args[0], self._resolve_point(args[1], deps), deps,
+                                    far=(name == "far"))
+        if name in ("off_target", "at_target"):
+            need(1)
+            rk, i = self._resolve_subtask(args[0])
+            engage, target, _, _, oi = self._geom[(rk, i)]
+            deps.add(oi)
+            s = self._robot_specs[rk].subtasks[i - 1]
+            if s.relative_to is None:
+                d = _dist_fixed(_point(oi, (0.0, 0.0, 0.0)), target)
+            else:
+                deps.add(self.index[s.relative_to])
+                d = _dist(_point(oi, (0.0, 0.0, 0.0)), _point(self.index[s.relative_to], target))
+            return ("leaf", d, tol.target, name == "off_target")
+        if name in ("away_from_home", "at_home"):
+            need(1)
+            rk, i = self._resolve_subtask(args[0])
+            ri = self.index[rk]
+            deps.add(ri)
+            home = self._geom[(rk, i)][3]
+            return ("leaf", _dist_fixed(_point(ri, (0.0, 0.0, 0.0)), home), tol.home,
+                    name == "away_from_home")
+        if name in ("touched", "untouched"):
+            need(1)
+            return self._touched(self._resolve_point(args[0], deps), k, deps,
+                                 touched=(name == "touched"))
+        if name == "c":
+            need(2)
+            rk, i = self._resolve_subtask(f"{args[0]}.{args[1]}")
+            deps.add(self._geom[(rk, i)][4])
+            return self._touched(self._geom[(rk, i)][0], k, deps, touched=True)
+        if name == "r":
+            need(3)
+            if args[2] not in ("1", "2", "3"):
+                raise _RefError(f"r() phase must be 1, 2 or 3, got {args[2]!r}")
+            if args[1] == "0":  # r_k^0 = 0 by definition (Sec. III.B)
+                return ("const", False)
+            ref = f"{args[0]}.{args[1]}"
+            j = int(args[2])
+            if j == 1:
+                return self._agent_near(args[0], self._resolve_point(ref, deps), deps, far=True)
+            return self._call(E.Call("off_target" if j == 2 else "away_from_home", (ref,),
+                                     e.column), k, deps)
+        raise _RefError(f"unknown predicate {name!r}; known: far, near, off_target, "
+                        f"at_target, away_from_home, at_home, touched, untouched, r, c")
+
+    def _agent_near(self, agent: str, point: PointFn, deps: set[int], far: bool) -> Tree:
+        if agent == "human":
+            idxs = self.human_idx
+            if not idxs:
+                raise _RefError("this task has no human")
+        elif agent in self.index and self.index[agent] < self.n_robots + len(self.human_names):
+            idxs = [self.index[agent]]
+        else:
+            raise _RefError(f"{agent!r} is not a robot or a human of this task")
+        leaves = []
+        for a in idxs:
+            deps.add(a)
+            t = self.tol.engage if a < self.n_robots else self.tol.contact
+            leaves.append(("leaf", _dist(_point(a, (0.0, 0.0, 0.0)), point), t, far))
+        if len(leaves) == 1:
+            return leaves[0]
+        return ("and" if far else "or", tuple(leaves))
+
+    def _touched(self, point: PointFn, k: int, deps: set[int], touched: bool) -> Tree:
+        leaves = []
+        for a in range(self.n_robots + len(self.human_names)):
+            if a == k:
+                continue
+            deps.add(a)
+            t = self.tol.engage if a < self.n_robots else self.tol.contact
+            leaves.append(("leaf", _dist(_point(a, (0.0, 0.0, 0.0)), point), t, not touched))
+        if not leaves:
+            return ("const", not touched)
+        if len(leaves) == 1:
+            return leaves[0]
+        return ("or" if touched else "and", tuple(leaves))
+
+    def _resolve_subtask(self, ref: str) -> tuple[str, int]:
+        parts = ref.split(".")
+        if len(parts) == 2 and parts[0] in self._robot_specs and parts[1].isdigit():
+            i = int(parts[1])
+            n = len(self._robot_specs[parts[0]].subtasks)
+            if not 1 <= i <= n:
+                raise _RefError(f"{ref!r}: robot {parts[0]} has subtasks 1..{n}")
+            return parts[0], i
+        raise _RefError(f"{ref!r} is not a subtask reference ROBOT.i")
+
+    def _resolve_point(self, ref: str, deps: set[int]) -> PointFn:
+        parts = ref.split(".")
+        if len(parts) == 2 and parts[0] in self._robot_specs and parts[1].isdigit():
+            rk, i = self._resolve_subtask(ref)
+            deps.add(self._geom[(rk, i)][4])
+            return self._geom[(rk, i)][0]
+        if parts[0] in self.objects:
+            o = self.objects[parts[0]]
+            oi = self.index[parts[0]]
+            deps.add(oi)
+            if len(parts) == 1:
+                return _point(oi, (0.0, 0.0, 0.0))
+            if len(parts) == 2 and parts[1] in o.handles:
+                return _point(oi, o.handles[parts[1]])
+            have = ", ".join(sorted(o.handles)) or "none"
+            raise _RefError(f"{ref!r}: object {parts[0]} has no handle {parts[-1]!r} "
+                            f"(it has: {have})")
+        if len(parts) == 1 and parts[0] in self.index:
+            a = self.index[parts[0]]
+            deps.add(a)
+            return _point(a, (0.0, 0.0, 0.0))
+        raise _RefError(f"{ref!r} is not an object, object.handle, ROBOT.i, robot or human")
+
+
+class _RefError(Exception):
+    pass

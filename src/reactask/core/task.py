@@ -1,0 +1,284 @@
+"""The declarative task spec: agents, objects, each robot's ordered subtasks and its r̄.
+
+These frozen dataclasses are what a YAML spec loads into (:mod:`reactask.specs`) and what a user
+may also build in Python. They validate themselves on construction and raise :class:`SpecError`
+with the field path that is wrong; the YAML loader adds the file and line.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+from .expr import ExprError, parse
+from .reaction import CoefficientMatrix, builtin_matrix
+
+Vec3 = tuple[float, float, float]
+Quat = tuple[float, float, float, float]
+
+
+class SpecError(ValueError):
+    """A task spec that cannot be used: ``path`` names the field, ``message`` what was expected."""
+
+    def __init__(self, path: str, message: str, *, file: str | None = None, line: int | None = None):
+        self.path = path
+        self.message = message
+        self.file = file
+        self.line = line
+        super().__init__(str(self))
+
+    def __str__(self) -> str:
+        where = self.file or "<spec>"
+        if self.line is not None:
+            where += f":{self.line}"
+        at = f" at {self.path}" if self.path else ""
+        return f"{where}:{at}: {self.message}" if at else f"{where}: {self.message}"
+
+    def located(self, file: str | None, line: int | None) -> "SpecError":
+        return SpecError(self.path, self.message, file=file, line=line)
+
+
+class Pattern(enum.Enum):
+    """Manipulation pattern of a subtask (Sec. V.A)."""
+
+    PICK_AND_PLACE = "pick-and-place"
+    PUSH = "push"
+    HOLD = "hold"
+    FIX = "fix"
+
+    @property
+    def grasps(self) -> bool:
+        """Whether the gripper closes on the object during the manipulate phase."""
+        return self in (Pattern.PICK_AND_PLACE, Pattern.HOLD)
+
+
+def _vec(path: str, value: Any, n: int = 3) -> tuple[float, ...]:
+    try:
+        out = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        raise SpecError(path, f"expected a list of {n} numbers, got {value!r}") from None
+    if len(out) != n or not all(math.isfinite(v) for v in out):
+        raise SpecError(path, f"expected a list of {n} finite numbers, got {value!r}")
+    return out
+
+
+def _quat(path: str, value: Any) -> Quat:
+    q = _vec(path, value, 4)
+    norm = math.sqrt(sum(v * v for v in q))
+    if abs(norm - 1.0) > 1e-3:
+        raise SpecError(path, f"expected a unit quaternion (w, x, y, z), got norm {norm:.4f}")
+    return q  # type: ignore[return-value]
+
+
+def _positive(path: str, value: Any) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise SpecError(path, f"expected a positive number, got {value!r}") from None
+    if not math.isfinite(v) or v <= 0:
+        raise SpecError(path, f"expected a positive number, got {value!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """The ε behind every Heaviside step of Eq. (3), in metres.
+
+    Eq. (3) switches at exactly zero, which no measured distance ever reaches: each feature is
+    1 when its distance exceeds the tolerance of its kind.
+    """
+
+    engage: float = 0.01  # robot end effector to an object's grasp/contact point (d^{i1})
+    target: float = 0.01  # object to its target (d^{i2})
+    home: float = 0.01  # robot to its home pose (d^{i3})
+    contact: float = 0.06  # a human hand to an object (d_n^{ki}, f3, c(o)): hands are noisy
+
+    def __post_init__(self) -> None:
+        for name in ("engage", "target", "home", "contact"):
+            object.__setattr__(self, name, _positive(f"tolerances.{name}", getattr(self, name)))
+
+
+@dataclass(frozen=True)
+class TriggerParams:
+    """Parameters of the mode trigger of Eq. (10) and of its estimators.
+
+    Speeds and rates are estimated as the difference of a fast and a slow exponential moving
+    average divided by their lag difference: it has the slope of a ramp and a fraction of the noise
+    of a finite difference. Thresholds have hysteresis and a settle time so that a noisy pose does
+    not chatter the mode.
+    """
+
+    speed_on: float = 0.05  # m/s: a human hand faster than this is moving (h_s = 1)
+    speed_off: float = 0.02  # m/s: ... and is still only below this, for `settle` seconds
+    settle: float = 0.4  # s: how long h_s and h_e must stay 0 before a robot returns to AM
+    rate_eps: float = 0.01  # m/s: |φ̇| below this is no change (h_e)
+    tau_fast: float = 0.04  # s
+    tau_slow: float = 0.2  # s
+    max_pose_age: float = 0.5  # s: an older human pose is unknown, i.e. moving
+
+    def __post_init__(self) -> None:
+        for name in ("speed_on", "speed_off", "settle", "rate_eps", "tau_fast", "tau_slow",
+                     "max_pose_age"):
+            object.__setattr__(self, name, _positive(f"trigger.{name}", getattr(self, name)))
+        if self.speed_off > self.speed_on:
+            raise SpecError("trigger.speed_off", "must not exceed trigger.speed_on")
+        if self.tau_fast >= self.tau_slow:
+            raise SpecError("trigger.tau_fast", "must be smaller than trigger.tau_slow")
+
+
+@dataclass(frozen=True)
+class CollabTerm:
+    """One coordinate of r̄ (Eq. 4): a Boolean expression over named predicates.
+
+    ``until=False``: r̄ = expr, the phase goes on *while* it holds (Eq. 6's convention).
+    ``until=True``: r̄ = ¬expr, the phase may end once it holds (the convention in which the
+    paper prints Sec. V.A's vectors; see docs/paper-notes.md).
+    """
+
+    text: str
+    until: bool = False
+
+    def __post_init__(self) -> None:
+        try:
+            parse(self.text)
+        except ExprError as e:
+            raise SpecError("", f"bad expression {self.text!r} at column {e.column + 1}: "
+                                f"{e.message}") from None
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    name: str
+    position: Vec3
+    orientation: Quat = (1.0, 0.0, 0.0, 0.0)
+    handles: Mapping[str, Vec3] = field(default_factory=dict)
+    present: bool = True  # False: the object is added by a person at run time
+    size: Vec3 = (0.04, 0.04, 0.04)
+    color: str = "gray"
+    shape: str = "box"
+
+    def __post_init__(self) -> None:
+        p = f"objects.{self.name}"
+        object.__setattr__(self, "position", _vec(f"{p}.position", self.position))
+        object.__setattr__(self, "orientation", _quat(f"{p}.orientation", self.orientation))
+        object.__setattr__(self, "size", _vec(f"{p}.size", self.size))
+        object.__setattr__(
+            self, "handles",
+            {str(k): _vec(f"{p}.handles.{k}", v) for k, v in dict(self.handles).items()})
+
+
+@dataclass(frozen=True)
+class SubtaskSpec:
+    """S_k^i: one engagement of a robot with one object (Definition 1)."""
+
+    object: str
+    target: Vec3
+    pattern: Pattern = Pattern.PICK_AND_PLACE
+    handle: str | None = None
+    home: Vec3 | None = None  # y_k^i; the robot's home when None
+    relative_to: str | None = None  # target is given in this object's frame (e.g. on a bar)
+    approach: CollabTerm | None = None  # r̄^{i1}
+    manipulate: CollabTerm | None = None  # r̄^{i2}
+    leave: CollabTerm | None = None  # r̄^{i3}
+    label: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "target", _vec("target", self.target))
+        if self.home is not None:
+            object.__setattr__(self, "home", _vec("home", self.home))
+        if not isinstance(self.pattern, Pattern):
+            try:
+                object.__setattr__(self, "pattern", Pattern(self.pattern))
+            except ValueError:
+                raise SpecError("pattern", f"expected one of "
+                                f"{', '.join(p.value for p in Pattern)}, got {self.pattern!r}"
+                                ) from None
+
+    @property
+    def collaboration(self) -> tuple[CollabTerm | None, CollabTerm | None, CollabTerm | None]:
+        return (self.approach, self.manipulate, self.leave)
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    name: str
+    home: Vec3
+    subtasks: tuple[SubtaskSpec, ...]
+    start: CollabTerm | None = None  # r̄^{03}: the condition to start the first subtask (Eq. 5)
+    base: Vec3 | None = None  # where the arm is mounted (for worlds and plots)
+    speed: float = 0.25  # m/s: end-effector speed a world may use
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "home", _vec(f"robots.{self.name}.home", self.home))
+        if self.base is not None:
+            object.__setattr__(self, "base", _vec(f"robots.{self.name}.base", self.base))
+        object.__setattr__(self, "speed", _positive(f"robots.{self.name}.speed", self.speed))
+        object.__setattr__(self, "subtasks", tuple(self.subtasks))
+
+
+@dataclass(frozen=True)
+class HumanSpec:
+    name: str
+    start: Vec3 | None = None  # where the person's hand waits outside the workspace
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """A whole task: the system of n agents A_1..A_{n-1} (robots) and the humans."""
+
+    name: str
+    robots: tuple[RobotSpec, ...]
+    objects: tuple[ObjectSpec, ...]
+    humans: tuple[HumanSpec, ...] = (HumanSpec("H"),)
+    tolerances: Tolerances = field(default_factory=Tolerances)
+    trigger: TriggerParams = field(default_factory=TriggerParams)
+    reaction: CoefficientMatrix = field(default_factory=lambda: builtin_matrix(3))
+    description: str = ""
+    workspace: Mapping[str, Any] = field(default_factory=dict)
+    source: str | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "robots", tuple(self.robots))
+        object.__setattr__(self, "objects", tuple(self.objects))
+        object.__setattr__(self, "humans", tuple(self.humans))
+        if not self.robots:
+            raise SpecError("robots", "a task needs at least one robot")
+        names: dict[str, str] = {}
+        for kind, items in (("robots", self.robots), ("humans", self.humans),
+                            ("objects", self.objects)):
+            for item in items:
+                if not isinstance(item.name, str) or not item.name.isidentifier():
+                    raise SpecError(f"{kind}.{item.name}", "names must be identifiers "
+                                    "(letters, digits, _; not starting with a digit)")
+                if item.name in names or item.name == "human":
+                    raise SpecError(f"{kind}.{item.name}", f"the name {item.name!r} is used "
+                                    f"twice (or is reserved)")
+                names[item.name] = kind
+        objects = {o.name: o for o in self.objects}
+        for r in self.robots:
+            if not r.subtasks:
+                raise SpecError(f"robots.{r.name}.subtasks", "a robot needs at least one subtask")
+            for i, s in enumerate(r.subtasks, start=1):
+                p = f"robots.{r.name}.subtasks[{i}]"
+                if s.object not in objects:
+                    raise SpecError(f"{p}.object", f"no object named {s.object!r}; objects are "
+                                    f"{', '.join(sorted(objects))}")
+                if s.relative_to is not None and (s.relative_to not in objects
+                                                  or s.relative_to == s.object):
+                    raise SpecError(f"{p}.relative_to", f"expected another object's name, got "
+                                    f"{s.relative_to!r}")
+                if s.handle is not None and s.handle not in objects[s.object].handles:
+                    have = ", ".join(sorted(objects[s.object].handles)) or "none"
+                    raise SpecError(f"{p}.handle", f"object {s.object!r} has no handle "
+                                    f"{s.handle!r} (it has: {have})")
+        # Name resolution and expression checks happen when compiling.
+        from .model import TaskModel
+
+        TaskModel(self)
+
+    @property
+    def n_agents(self) -> int:
+        """n of the paper: robots plus humans."""
+        return len(self.robots) + len(self.humans)

@@ -1,0 +1,217 @@
+"""Scripted people: what a human does, and when, as data (one YAML file per interaction case).
+
+A scenario is a list of steps. Each step waits for its trigger (task progress such as "A1
+starts manipulating subtask 3", a time, or a delay after the previous step), then runs its
+actions in order:
+
+    enter                      come into the workspace (the hand becomes tracked)
+    move: TARGET               move the hand to an object (its centre), a handle (obj.handle),
+                               a subtask's target (ROBOT.i.target) or a point [x, y, z]
+    grasp: OBJ                 close the hand on OBJ (it follows the hand)
+    release                    open the hand (the object stays where it is)
+    add: OBJ                   OBJ (declared with present: false) appears in the hand
+    wait: SECONDS              stay still
+    exit                       leave the workspace (back to the start, then absent)
+
+The same scenario files run in every world (reactask.worlds).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from ..core.task import SpecError, TaskSpec
+
+ACTIONS = ("enter", "move", "grasp", "release", "add", "wait", "exit")
+PHASES = ("approach", "manipulate", "leave", "wait", "idle")
+
+
+@dataclass(frozen=True)
+class Trigger:
+    """When a step starts: all given conditions must hold at once."""
+
+    agent: str | None = None
+    subtask: int | None = None
+    phase: str | None = None  # approach / manipulate / leave / wait / idle
+    mode: str | None = None  # AM / HM
+    time: float | None = None  # absolute sim time
+    after: float | None = None  # seconds after the previous step finished
+
+
+@dataclass(frozen=True)
+class Action:
+    kind: str
+    arg: Any = None
+    speed: float | None = None
+
+
+@dataclass(frozen=True)
+class Step:
+    when: Trigger
+    actions: tuple[Action, ...]
+
+
+@dataclass(frozen=True)
+class Expectation:
+    """What the paper says must happen; checked by the scenario tests."""
+
+    cut: tuple[dict, ...] = ()  # [{agent, features, cut_phase, next_subtask?}]
+    success: bool = True
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    task: str
+    steps: tuple[Step, ...]
+    human: str | None = None
+    description: str = ""
+    paper: str = ""
+    speed: float = 0.4  # m/s, the hand's default speed
+    expect: Expectation = field(default_factory=Expectation)
+    source: str | None = None
+
+
+def _err(path: str, msg: str) -> SpecError:
+    return SpecError(path, msg)
+
+
+def _trigger(v: Any, path: str) -> Trigger:
+    if v is None:
+        return Trigger(after=0.0)
+    if isinstance(v, str):
+        # "A1.3 manipulate" or "A1 idle"
+        parts = v.split()
+        if len(parts) != 2 or parts[1] not in PHASES:
+            raise _err(path, f"expected 'ROBOT.i PHASE' with PHASE one of {', '.join(PHASES)}, "
+                             f"got {v!r}")
+        who = parts[0].split(".")
+        sub = int(who[1]) if len(who) == 2 and who[1].isdigit() else None
+        if len(who) > 2 or (len(who) == 2 and sub is None):
+            raise _err(path, f"expected ROBOT or ROBOT.i before the phase, got {parts[0]!r}")
+        return Trigger(agent=who[0], subtask=sub, phase=parts[1])
+    if not isinstance(v, dict):
+        raise _err(path, f"expected a trigger string or mapping, got {v!r}")
+    allowed = {"agent", "subtask", "phase", "mode", "time", "after"}
+    for k in v:
+        if k not in allowed:
+            raise _err(f"{path}.{k}", f"unknown field {k!r}; expected one of "
+                                      f"{', '.join(sorted(allowed))}")
+    if "phase" in v and v["phase"] not in PHASES:
+        raise _err(f"{path}.phase", f"expected one of {', '.join(PHASES)}")
+    if "mode" in v and v["mode"] not in ("AM", "HM"):
+        raise _err(f"{path}.mode", "expected AM or HM")
+    return Trigger(**v)
+
+
+def _action(v: Any, path: str) -> Action:
+    if isinstance(v, str):
+        if v not in ("enter", "release", "exit"):
+            raise _err(path, f"unknown action {v!r}; actions are {', '.join(ACTIONS)}")
+        return Action(v)
+    if not isinstance(v, dict) or not v:
+        raise _err(path, f"expected an action, got {v!r}")
+    speed = v.get("speed")
+    keys = [k for k in v if k != "speed"]
+    if len(keys) != 1 or keys[0] not in ACTIONS:
+        raise _err(path, f"expected one action of {', '.join(ACTIONS)} (and optionally "
+                         f"speed), got {sorted(v)}")
+    kind = keys[0]
+    arg = v[kind]
+    if kind == "wait" and not (isinstance(arg, (int, float)) and arg >= 0):
+        raise _err(f"{path}.wait", f"expected seconds >= 0, got {arg!r}")
+    if kind == "move" and not (isinstance(arg, str) or (isinstance(arg, list) and len(arg) == 3)):
+        raise _err(f"{path}.move", f"expected an object, obj.handle, ROBOT.i.target or "
+                                   f"[x, y, z], got {arg!r}")
+    return Action(kind, arg, float(speed) if speed is not None else None)
+
+
+def scenario_from_data(d: Any, source: str | None = None) -> Scenario:
+    if not isinstance(d, dict):
+        raise _err("", "a scenario is a mapping with name, task and steps")
+    allowed = {"name", "task", "steps", "human", "description", "paper", "speed", "expect"}
+    for k in d:
+        if k not in allowed:
+            raise _err(k, f"unknown field {k!r}; expected one of {', '.join(sorted(allowed))}")
+    for k in ("name", "task", "steps"):
+        if k not in d:
+            raise _err("", f"missing field {k!r}")
+    steps = []
+    for n, s in enumerate(d["steps"] or [], start=1):
+        p = f"steps[{n}]"
+        if not isinstance(s, dict) or "actions" not in s:
+            raise _err(p, "a step is {when: ..., actions: [...]}")
+        acts = tuple(_action(a, f"{p}.actions[{m}]") for m, a in enumerate(s["actions"], 1))
+        steps.append(Step(_trigger(s.get("when"), f"{p}.when"), acts))
+    e = d.get("expect") or {}
+    expect = Expectation(cut=tuple(e.get("cut", ())), success=bool(e.get("success", True)))
+    return Scenario(name=str(d["name"]), task=str(d["task"]), steps=tuple(steps),
+                    human=d.get("human"), description=str(d.get("description", "")),
+                    paper=str(d.get("paper", "")), speed=float(d.get("speed", 0.4)),
+                    expect=expect, source=source)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    p = Path(path)
+    try:
+        data = yaml.safe_load(p.read_text(encoding="utf-8"))
+        return scenario_from_data(data, source=str(p))
+    except SpecError as e:
+        raise e.located(str(p), None) from None
+    except (OSError, yaml.YAMLError) as e:
+        raise SpecError("", f"cannot read scenario: {e}", file=str(p)) from None
+
+
+def check_scenario(sc: Scenario, spec: TaskSpec) -> None:
+    """Check that a scenario's names exist in the task it runs on."""
+    robots = {r.name: len(r.subtasks) for r in spec.robots}
+    objects = {o.name: o for o in spec.objects}
+    humans = [h.name for h in spec.humans]
+    if sc.human is not None and sc.human not in humans:
+        raise SpecError("human", f"the task has no human {sc.human!r} (it has {humans})",
+                        file=sc.source)
+    for n, st in enumerate(sc.steps, start=1):
+        w = st.when
+        if w.agent is not None and w.agent not in robots:
+            raise SpecError(f"steps[{n}].when", f"no robot {w.agent!r}", file=sc.source)
+        if w.subtask is not None and w.agent and not 0 <= w.subtask <= robots[w.agent]:
+            raise SpecError(f"steps[{n}].when", f"{w.agent} has subtasks 1..{robots[w.agent]}",
+                            file=sc.source)
+        for m, a in enumerate(st.actions, start=1):
+            p = f"steps[{n}].actions[{m}]"
+            if a.kind in ("grasp", "add") and a.arg not in objects:
+                raise SpecError(p, f"no object {a.arg!r}", file=sc.source)
+            if a.kind == "add" and objects[a.arg].present:
+                raise SpecError(p, f"{a.arg} is present from the start; only objects with "
+                                   f"'present: false' can be added", file=sc.source)
+
+
+def resolve_point(spec: TaskSpec, target: Any, objects: dict[str, list[float]]) -> list[float]:
+    """Where a ``move`` goes, given the current object positions."""
+    if isinstance(target, list):
+        return [float(v) for v in target]
+    parts = str(target).split(".")
+    if parts[0] in objects:
+        p = objects[parts[0]]
+        if len(parts) == 1:
+            return list(p)
+        o = next(o for o in spec.objects if o.name == parts[0])
+        off = o.handles[parts[1]]
+        return [p[0] + off[0], p[1] + off[1], p[2] + off[2]]
+    if len(parts) == 3 and parts[2] == "target":
+        r = next(r for r in spec.robots if r.name == parts[0])
+        s = r.subtasks[int(parts[1]) - 1]
+        if s.relative_to:
+            base = objects[s.relative_to]
+            return [base[0] + s.target[0], base[1] + s.target[1], base[2] + s.target[2]]
+        return list(s.target)
+    raise SpecError("move", f"cannot resolve the point {target!r}")
+
+
+def distance(a, b) -> float:
+    return math.dist(a, b)

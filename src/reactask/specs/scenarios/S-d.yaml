@@ -1,0 +1,17 @@
+name: S-d
+task: stacking
+paper: Sec. V.B.1 S-(d), Table II
+description: The person adds a yellow brick O5 just as A1 has placed O2 at its target.
+steps:
+  - when: {agent: A1, subtask: 2, phase: leave}
+    actions:
+      - enter
+      - move: [0.12, 0.32, 0.10]
+      - add: O5
+      - move: [0.12, 0.30, 0.02]
+      - release
+      - exit
+expect:
+  # A1 leaves O2; O5 is stacked later (S5).
+  cut:
+    - {agent: A1, subtask: 2, features: [0, 0, 1, 0], cut_phase: 3}

@@ -1,0 +1,86 @@
+# Dual-arm assembly (Sec. V.A.2, Fig. 4): n = 3, left arm A1, right arm A2, the human H.
+# Two yellow blocks go on the table so that their purple patterns face each other; a green bar is
+# threaded through them; the blocks are pushed tight against each other along the bar; then both
+# arms carry the bar, with the blocks on it, to a frame.
+#
+#   A1: S1 pick-and-place YL, S2 pick-and-place bar (thread it), S3 hold bar, S4 push YL,
+#       S5 pick-and-place bar (with A2)
+#   A2: S1 pick-and-place YR, S2 push YR, S3 pick-and-place bar (with A1)
+#
+# The collaboration vectors are those of Sec. V.A.2, written as the condition under which the
+# phase may end (`until`), which is how the paper prints them (docs/paper-notes.md, N4):
+#   r̄_1^2 = [0 0 1(o_2^1 at target) ∧ 1(A2 home)]    -> S2 leave until A2 finished S1
+#   r̄_1^3 = [0 c(o_2^3) 0]                           -> hold until someone has the bar's right end
+#   r̄_1^5 = [c(o_2^3) 0 0]                           -> approach until A2 has the bar's right end
+#   r̄_2^0 = [0 0 1(o_1^2 at target) ∧ 1(A1 home)]    -> start once the bar is threaded
+#   r̄_2^1 = [0 0 1(A1 at o_1^3) ∧ 1(o_1^3 at target)]-> S1 leave until A1 holds the bar
+#   r̄_2^3 = [c(o_1^5) 0 0]                           -> approach until A1 has the bar's left end
+# The pushed blocks' targets are given in the bar's frame, so they stay met when the bar moves.
+name: assembly
+description: >-
+  Dual-arm assembly: place two yellow blocks, thread a green bar through them, push them
+  together along the bar, then carry the bar with both arms to a frame.
+humans:
+  H: {start: [0.0, 0.80, 0.25]}
+tolerances: {engage: 0.01, target: 0.01, home: 0.01, contact: 0.06}
+reaction: {matrix: 3}
+workspace:
+  table: {center: [0.0, 0.1, -0.02], size: [1.2, 0.8, 0.04]}
+  fixtures:
+    frame: {position: [0.0, 0.30, 0.14], size: [0.50, 0.04, 0.02], color: gray}
+objects:
+  YL: {position: [-0.30, 0.18, 0.02], size: [0.04, 0.06, 0.04], color: yellow,
+       handles: {push: [-0.03, 0.0, 0.0]}}
+  YR: {position: [0.30, 0.18, 0.02], size: [0.04, 0.06, 0.04], color: yellow,
+       handles: {push: [0.03, 0.0, 0.0]}}
+  bar:
+    position: [0.0, 0.26, 0.01]
+    size: [0.44, 0.02, 0.02]
+    color: green
+    handles: {hold: [-0.20, 0.0, 0.0], left: [-0.16, 0.0, 0.0], right: [0.19, 0.0, 0.0]}
+robots:
+  A1:
+    base: [-0.40, -0.30, 0.0]
+    home: [-0.25, -0.12, 0.30]
+    speed: 0.3
+    subtasks:
+      - {object: YL, pattern: pick-and-place, target: [-0.10, 0.0, 0.02], label: place YL}
+      - object: bar
+        handle: left
+        pattern: pick-and-place
+        target: [0.0, 0.0, 0.02]
+        label: thread bar
+        leave: {until: "at_target(A2.1) and at_home(A2.1)"}
+      - object: bar
+        handle: hold
+        pattern: hold
+        target: [0.0, 0.0, 0.02]
+        label: hold bar
+        manipulate: {until: "c(A2, 3)"}
+      - {object: YL, handle: push, pattern: push, relative_to: bar, target: [-0.03, 0.0, 0.0],
+         label: push YL}
+      - object: bar
+        handle: left
+        pattern: pick-and-place
+        target: [0.0, 0.30, 0.16]
+        label: bar to frame
+        approach: {until: "c(A2, 3)"}
+  A2:
+    base: [0.40, -0.30, 0.0]
+    home: [0.25, -0.12, 0.30]
+    speed: 0.3
+    start: {until: "at_target(A1.2) and at_home(A1.2)"}
+    subtasks:
+      - object: YR
+        pattern: pick-and-place
+        target: [0.10, 0.0, 0.02]
+        label: place YR
+        leave: {until: "near(A1, A1.3) and at_target(A1.3)"}
+      - {object: YR, handle: push, pattern: push, relative_to: bar, target: [0.03, 0.0, 0.0],
+         label: push YR}
+      - object: bar
+        handle: right
+        pattern: pick-and-place
+        target: [0.0, 0.30, 0.16]
+        label: bar to frame
+        approach: {until: "c(A1, 5)"}

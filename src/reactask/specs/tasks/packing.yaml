@@ -1,0 +1,86 @@
+# Dual-arm packing (Sec. V.A.3, Fig. 5): n = 3, left arm A1, right arm A2, the human H.
+# A long elastic object is packed into a compact box segment by segment. It springs back out if
+# nobody presses it down, so the arms alternate: one places a segment and holds it until the
+# other presses (fixes) it, then moves on.
+#
+#   A1: S1 pick-and-place c1, S2 pick-and-place c2, S3 fix c2, S4 fix c3
+#   A2: S1 fix c1, S2 fix c2, S3 pick-and-place c3, S4 fix c3
+#
+# The collaboration vectors are those of Sec. V.A.3, as `until` conditions (the paper's reading,
+# docs/paper-notes.md N4); c(o) is "touched by an agent other than the robot evaluating it".
+name: packing
+description: >-
+  Dual-arm packing: place a long elastic object into a compact box, alternating pick-and-place
+  and fixing so that the object never springs out.
+humans:
+  H: {start: [0.0, 0.80, 0.25]}
+tolerances: {engage: 0.01, target: 0.01, home: 0.01, contact: 0.06}
+reaction: {matrix: 3}
+workspace:
+  table: {center: [0.0, 0.1, -0.02], size: [1.2, 0.8, 0.04]}
+  fixtures:
+    box: {position: [0.0, 0.05, 0.03], size: [0.36, 0.10, 0.06], color: brown}
+objects:
+  c1: {position: [-0.26, 0.26, 0.01], size: [0.10, 0.02, 0.02], color: red, shape: cable,
+       handles: {fix: [0.03, 0.0, 0.0]}}
+  c2: {position: [-0.02, 0.28, 0.01], size: [0.10, 0.02, 0.02], color: red, shape: cable,
+       handles: {fix1: [-0.03, 0.0, 0.0], fix2: [0.03, 0.0, 0.0]}}
+  c3: {position: [0.22, 0.26, 0.01], size: [0.10, 0.02, 0.02], color: red, shape: cable,
+       handles: {fix: [-0.03, 0.0, 0.0], end: [0.03, 0.0, 0.0]}}
+robots:
+  A1:
+    base: [-0.40, -0.30, 0.0]
+    home: [-0.25, -0.12, 0.30]
+    speed: 0.3
+    subtasks:
+      - object: c1
+        pattern: pick-and-place
+        target: [-0.11, 0.05, 0.01]
+        label: place c1
+        manipulate: {until: "c(A2, 1)"}
+      - object: c2
+        pattern: pick-and-place
+        target: [0.0, 0.05, 0.01]
+        label: place c2
+        manipulate: {until: "far(A2, A2.1) and c(A2, 2)"}
+      - object: c2
+        handle: fix2
+        pattern: fix
+        target: [0.0, 0.05, 0.01]
+        label: fix c2
+        manipulate: {until: "far(A2, A2.2) and c(A2, 3) and at_target(A2.3)"}
+      - object: c3
+        handle: fix
+        pattern: fix
+        target: [0.11, 0.05, 0.01]
+        label: fix c3
+        manipulate: {until: "far(A2, A2.3) and c(A2, 4) and at_target(A2.4)"}
+  A2:
+    base: [0.40, -0.30, 0.0]
+    home: [0.25, -0.12, 0.30]
+    speed: 0.3
+    start: {until: "at_target(A1.1) and c(A1, 1)"}
+    subtasks:
+      - object: c1
+        handle: fix
+        pattern: fix
+        target: [-0.11, 0.05, 0.01]
+        label: fix c1
+        manipulate: {until: "far(A1, A1.1) and c(A1, 2) and at_target(A1.2)"}
+      - object: c2
+        handle: fix1
+        pattern: fix
+        target: [0.0, 0.05, 0.01]
+        label: fix c2
+        manipulate: {until: "far(A1, A1.2) and c(A1, 3) and at_target(A1.3)"}
+      - object: c3
+        pattern: pick-and-place
+        target: [0.11, 0.05, 0.01]
+        label: place c3
+        manipulate: {until: "far(A1, A1.3) and c(A1, 4)"}
+      - object: c3
+        handle: end
+        pattern: fix
+        target: [0.11, 0.05, 0.01]
+        label: fix c3
+        manipulate: {until: "at_home(A1.4)"}

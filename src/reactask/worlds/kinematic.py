@@ -1,0 +1,188 @@
+"""A kinematic world (numpy only, no physics): the embedded default for fast runs and tests.
+
+End effectors move in straight lines at bounded speed toward each decision's target. A closed
+gripper within the engage tolerance of an object's grasp point takes the object along; a pusher in
+contact moves it; objects whose target is given relative to another object ride along with it
+while they sit at that target (blocks threaded on a bar). A scripted hand (:mod:`.human`) moves,
+grasps, holds, hands over, releases and adds objects. Nothing falls, nothing collides: this world
+checks the logic, the physics world checks the motion.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from typing import Sequence
+
+import numpy as np
+
+from ..core.model import TaskModel
+from ..core.task import Pattern, TaskSpec
+from ..core.types import Decision, Mode, Observation, Phase, Presence
+from ..specs.scenario import Scenario, check_scenario
+from .human import ScriptedHuman
+
+Vec = list[float]
+
+
+def _toward(p: Vec, target: Sequence[float], step: float) -> Vec:
+    d = [target[0] - p[0], target[1] - p[1], target[2] - p[2]]
+    n = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+    if n <= step or n == 0.0:
+        return [float(target[0]), float(target[1]), float(target[2])]
+    s = step / n
+    return [p[0] + d[0] * s, p[1] + d[1] * s, p[2] + d[2] * s]
+
+
+class KinematicWorld:
+    """See the module docstring. ``hand_noise`` (m, Gaussian per axis), ``hand_latency`` (s)
+    and ``hand_dropout`` (probability per tick) shape what the engine sees of the hand."""
+
+    def __init__(self, spec: TaskSpec, scenario: Scenario | None = None, *, dt: float = 0.01,
+                 seed: int = 0, hand_noise: float = 0.0, hand_latency: float = 0.0,
+                 hand_dropout: float = 0.0) -> None:
+        if scenario is not None:
+            check_scenario(scenario, spec)
+        self.spec = spec
+        self.scenario = scenario
+        self.dt = float(dt)
+        self.seed = seed
+        self.hand_noise = hand_noise
+        self.hand_latency = hand_latency
+        self.hand_dropout = hand_dropout
+        self.model = TaskModel(spec)
+        self._subtasks = {r.name: r.subtasks for r in spec.robots}
+        self._objspec = {o.name: o for o in spec.objects}
+        self._riders = [(s.object, s.relative_to, s.target)
+                        for r in spec.robots for s in r.subtasks if s.relative_to]
+        self.reset()
+
+    # -- lifecycle ---------------------------------------------------------------------------
+
+    def reset(self) -> None:
+        self.time = 0.0
+        self.rng = np.random.default_rng(self.seed)
+        self.ee: dict[str, Vec] = {r.name: list(r.home) for r in self.spec.robots}
+        self.grip = {r.name: False for r in self.spec.robots}
+        self.held: dict[str, tuple[str, Vec] | None] = {r.name: None for r in self.spec.robots}
+        self.objects: dict[str, Vec | None] = {
+            o.name: (list(o.position) if o.present else None) for o in self.spec.objects}
+        self.humans = [ScriptedHuman(self.spec, h, self.scenario
+                                     if (self.scenario and (self.scenario.human or
+                                                            self.spec.humans[0].name) == h.name)
+                                     else None)
+                       for h in self.spec.humans]
+        lag = max(0, int(round(self.hand_latency / self.dt)))
+        self._hand_delay = [deque(maxlen=lag + 1) for _ in self.humans]
+
+    @property
+    def script_done(self) -> bool:
+        return all(h.done for h in self.humans)
+
+    def object_positions(self) -> dict[str, tuple[float, float, float] | None]:
+        return {k: (tuple(v) if v is not None else None) for k, v in self.objects.items()}
+
+    # -- sensing -----------------------------------------------------------------------------
+
+    def observe(self) -> Observation:
+        m = self.model
+        n = len(m.entities)
+        pos = np.full((n, 3), np.nan)
+        valid = np.ones(n, dtype=bool)
+        for k, name in enumerate(m.robot_names):
+            pos[k] = self.ee[name]
+        presence = []
+        for h, (idx, human) in enumerate(zip(m.human_idx, self.humans)):
+            buf = self._hand_delay[h]
+            buf.append((human.inside, list(human.pos)))
+            inside, p = buf[0]
+            if not inside:
+                presence.append(Presence.ABSENT)
+                valid[idx] = False
+                continue
+            presence.append(Presence.TRACKED)
+            if self.hand_dropout and self.rng.random() < self.hand_dropout:
+                valid[idx] = False
+                continue
+            if self.hand_noise:
+                p = [v + float(e) for v, e in zip(p, self.rng.normal(0.0, self.hand_noise, 3))]
+            pos[idx] = p
+        for idx, name in zip(m.object_idx, m.object_names):
+            p = self.objects[name]
+            if p is None:
+                valid[idx] = False
+            else:
+                pos[idx] = p
+        return Observation(time=round(self.time, 9), positions=pos, valid=valid,
+                           humans=tuple(presence))
+
+    # -- acting ------------------------------------------------------------------------------
+
+    def step(self, decisions: Sequence[Decision]) -> None:
+        dt = self.dt
+        tol = self.spec.tolerances
+        before = {k: (list(v) if v is not None else None) for k, v in self.objects.items()}
+        riding = self._riding()
+        # People act first: they see the robots' decisions of this tick (their triggers).
+        hand_held: set[str] = set()
+        for human in self.humans:
+            human.step(self.time, dt, decisions, self.objects)
+            if human.held is not None:
+                obj, off = human.held
+                self.objects[obj] = [human.pos[0] + off[0], human.pos[1] + off[1],
+                                     human.pos[2] + off[2]]
+                hand_held.add(obj)
+        carried: dict[str, list[Vec]] = {}
+        for d, r in zip(decisions, self.spec.robots):
+            name = r.name
+            st = (self._subtasks[name][d.subtask - 1]
+                  if d.subtask is not None and d.subtask >= 1 else None)
+            ee = self.ee[name]
+            pushing = (st is not None and st.pattern is Pattern.PUSH
+                       and d.phase is Phase.MANIPULATE and d.mode is Mode.AM)
+            want = d.grip or pushing
+            held = self.held[name]
+            if not want and held is not None:
+                self.held[name] = held = None
+            if want and held is None and st is not None and self.objects[st.object] is not None:
+                o = self.objects[st.object]
+                off = self._objspec[st.object].handles.get(st.handle, (0.0, 0.0, 0.0)) \
+                    if st.handle else (0.0, 0.0, 0.0)
+                grasp_pt = [o[0] + off[0], o[1] + off[1], o[2] + off[2]]
+                if math.dist(ee, grasp_pt) <= 1.5 * tol.engage:
+                    self.held[name] = held = (st.object, [o[0] - ee[0], o[1] - ee[1],
+                                                          o[2] - ee[2]])
+            self.grip[name] = d.grip
+            if d.target is not None and d.mode is Mode.AM:
+                self.ee[name] = ee = _toward(ee, d.target, r.speed * dt)
+            if held is not None:
+                obj, off = held
+                if obj in hand_held:
+                    # The person has it: a robot's grip slips once it is pulled away.
+                    o = self.objects[obj]
+                    if math.dist([ee[i] + off[i] for i in range(3)], o) > 3 * tol.engage:
+                        self.held[name] = None
+                    continue
+                carried.setdefault(obj, []).append([ee[0] + off[0], ee[1] + off[1],
+                                                    ee[2] + off[2]])
+        for obj, pts in carried.items():
+            n = len(pts)
+            self.objects[obj] = [sum(p[i] for p in pts) / n for i in range(3)]
+        for obj, base in riding:
+            b0, b1 = before[base], self.objects[base]
+            o = self.objects[obj]
+            if b0 is None or b1 is None or o is None or obj in carried or obj in hand_held:
+                continue
+            self.objects[obj] = [o[i] + b1[i] - b0[i] for i in range(3)]
+        self.time += dt
+
+    def _riding(self) -> list[tuple[str, str]]:
+        out = []
+        tol = 1.5 * self.spec.tolerances.target
+        for obj, base, rel in self._riders:
+            o, b = self.objects[obj], self.objects[base]
+            if o is None or b is None:
+                continue
+            if math.dist(o, [b[0] + rel[0], b[1] + rel[1], b[2] + rel[2]]) <= tol:
+                out.append((obj, base))
+        return out
