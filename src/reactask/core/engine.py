@@ -52,7 +52,8 @@ class RobotState:
     activated: dict[int, int] = field(default_factory=dict)  # subtask -> activation number
     first_entry: dict[tuple[int, int], float] = field(default_factory=dict)
     stop: tuple[float, ...] | None = None  # where the robot holds in HM
-    hm_rates: list[tuple[RateEstimator, object, bool]] = field(default_factory=list)
+    # h_e's estimators while the robot stands still: (subtask, [(estimator, feature, sign)])
+    watch: tuple[int, list[tuple[RateEstimator, object, bool]]] | None = None
     hm_last_contrib: float = -_INF
     cut: Cut | None = None
     interrupted_j: int = 3
@@ -62,8 +63,9 @@ class RobotState:
 class EngineState:
     robots: list[RobotState]
     humans: list[HumanMotion]
-    # object -> (activation number, target key) of the subtask that last took it on (Eq. 8)
-    latest_target: dict[int, tuple[int, tuple]] = field(default_factory=dict)
+    # object -> (activation number, target key, robot, subtask) of the subtask that last took it
+    # on (Eq. 8's "latest target")
+    latest_target: dict[int, tuple[int, tuple, int, int]] = field(default_factory=dict)
     activations: int = 0
     seen: set[int] = field(default_factory=set)  # objects that have been present
     time: float = -_INF
@@ -84,6 +86,7 @@ class Engine:
         m = self.model
         self._optional = [m.index[o.name] for o in spec.objects if not o.present]
         self._n_ent = len(m.entities)
+        self._human_rows = (m.n_robots, m.n_robots + len(m.human_names))
         self._tol = spec.tolerances
         self._trig = spec.trigger
         self._matrix = spec.reaction
@@ -176,14 +179,17 @@ class Engine:
         s.ticks += 1
         pos = obs.positions
         P = pos.tolist()
-        finite = np.isfinite(pos).all(axis=1)
-        if obs.valid is None and finite.all():
-            bad: frozenset[int] | set[int] = frozenset()
-        else:
-            ok = finite if obs.valid is None else (finite & obs.valid)
-            bad = set(np.flatnonzero(~ok).tolist())
+        bad = self._bad_rows(pos, P, obs.valid)
+        h0, h1 = self._human_rows
+        bad_humans = ()
+        if bad:
             for b in bad:
                 P[b] = FAR_AWAY
+            # Humans are judged by their presence and pose (h_s below), not as missing
+            # dependencies of a subtask.
+            bad_humans = [b for b in bad if h0 <= b < h1]
+            if bad_humans:
+                bad = bad.difference(bad_humans)
         if self._optional:
             for o in self._optional:
                 if o not in bad:
@@ -191,6 +197,7 @@ class Engine:
         Q = obs.orientations.tolist() if obs.orientations is not None else None
         # h_s: any human moving, or unknown (Eq. 10 with the fail-safe reading).
         moving = False
+        present = False
         presence = obs.humans
         stamps = obs.stamps
         max_age = self._trig.max_pose_age
@@ -200,44 +207,92 @@ class Engine:
             if pr is Presence.ABSENT:
                 P[idx] = FAR_AWAY
                 hm.absent()
-            elif (pr is Presence.UNKNOWN or idx in bad
-                  or (stamps is not None and t - float(stamps[idx]) > max_age)):
+                continue
+            present = True
+            if (pr is Presence.UNKNOWN or idx in bad_humans
+                    or (stamps is not None and t - float(stamps[idx]) > max_age)):
                 P[idx] = FAR_AWAY
                 moving = hm.unknown(t) or moving
             else:
                 moving = hm.update(P[idx], t) or moving
         ctx = Ctx(P, Q)
         switches: list[ModeSwitch] = []
-        decisions = tuple(self._robot(k, ctx, t, moving, bad, switches)
+        decisions = tuple(self._robot(k, ctx, t, moving, present, bad, switches)
                           for k in range(m.n_robots))
         return Tick(decisions, tuple(switches))
 
+    def _bad_rows(self, pos: np.ndarray, P: list, valid: np.ndarray | None) -> frozenset | set:
+        """Rows that are invalid or not finite. Small tasks scan the Python lists (cheaper than
+        three numpy calls); large ones ask numpy."""
+        if len(P) <= 64:
+            vl = valid.tolist() if valid is not None else None
+            bad = None
+            for i, p in enumerate(P):
+                x = p[0] + p[1] + p[2]
+                if x - x != 0.0 or (vl is not None and not vl[i]):  # NaN or inf, or invalid
+                    if bad is None:
+                        bad = set()
+                    bad.add(i)
+            return bad or frozenset()
+        ok = np.isfinite(pos).all(axis=1)
+        if valid is not None:
+            ok &= valid
+        if ok.all():
+            return frozenset()
+        return set(np.flatnonzero(~ok).tolist())
+
     # -- per robot ----------------------------------------------------------------------------
 
-    def _robot(self, k: int, ctx: Ctx, t: float, moving: bool, bad, switches: list) -> Decision:
+    def _robot(self, k: int, ctx: Ctx, t: float, moving: bool, present: bool, bad,
+               switches: list) -> Decision:
         rs = self.state.robots[k]
         cr = self.model.robots[k]
         invalid = bool(bad) and self._invalid(k, cr, rs, bad)
         if rs.mode is Mode.AM:
             if moving or invalid:
                 reason = "pose-invalid" if invalid else "human-moving"
-                self._enter_hm(k, cr, rs, ctx, t, invalid)
+                self._enter_hm(cr, rs, ctx, t)
                 switches.append(ModeSwitch(cr.name, t, Mode.HM, reason))
                 return self._hold(cr, rs, reason)
-            return self._progress(k, cr, rs, ctx, t)
-        # In HM the robot stands still, so every change of its manipulate features comes from
-        # the other agents: that is h_e (paper-notes N6).
-        if rs.hm_rates and not invalid:
-            rates = [(est.update(fn(ctx), t), dec) for est, fn, dec in rs.hm_rates]
-            if contribution_trigger(rates, self._trig.rate_eps):
-                rs.hm_last_contrib = t
-        h_e = t - rs.hm_last_contrib < self._trig.settle
+            d = self._progress(k, cr, rs, ctx, t)
+            # A robot that holds still (a wait) while a person is in the cell, and whose
+            # manipulate features change all the same, is in a collaboration the person takes
+            # part in: h_e switches it to HM (paper-notes N6).
+            if present and d.waiting and d.subtask:
+                if self._contributing(cr, rs, ctx, t):
+                    self._enter_hm(cr, rs, ctx, t)
+                    switches.append(ModeSwitch(cr.name, t, Mode.HM, "human-contributing"))
+                    return self._hold(cr, rs, "human-contributing")
+            else:
+                rs.watch = None
+            return d
+        h_e = False
+        if present and not invalid and not rs.between:
+            self._contributing(cr, rs, ctx, t)
+            h_e = t - rs.hm_last_contrib < self._trig.settle
         if moving or invalid or h_e:
             reason = ("pose-invalid" if invalid else "human-moving" if moving
                       else "human-contributing")
             return self._hold(cr, rs, reason)
         switches.append(self._cut_point(k, cr, rs, ctx, t))
         return self._progress(k, cr, rs, ctx, t)
+
+    def _contributing(self, cr: CompiledRobot, rs: RobotState, ctx: Ctx, t: float) -> bool:
+        """h_e of Eq. (10) for a robot that stands still: do d_k^{i2} or the φ_l of r̄_k^{i2}
+        change the way the task needs? Only the other agents can be changing them."""
+        if rs.watch is None or rs.watch[0] != rs.i:
+            st = cr.subtasks[rs.i - 1]
+            tp = self._trig
+            d2 = (lambda c, st=st: math.dist(c.P[st.obj], st.target_now(c)))
+            feats = [(d2, True)] + list(st.rbar2_literals)
+            rs.watch = (rs.i, [(RateEstimator(fn(ctx), t, tp.tau_fast, tp.tau_slow), fn, dec)
+                               for fn, dec in feats])
+            return False
+        rates = [(est.update(fn(ctx), t), dec) for est, fn, dec in rs.watch[1]]
+        if contribution_trigger(rates, self._trig.rate_eps):
+            rs.hm_last_contrib = t
+            return True
+        return False
 
     def _invalid(self, k: int, cr: CompiledRobot, rs: RobotState, bad) -> bool:
         if k in bad:
@@ -253,23 +308,12 @@ class Engine:
                 return True
         return False
 
-    def _enter_hm(self, k: int, cr: CompiledRobot, rs: RobotState, ctx: Ctx, t: float,
-                  invalid: bool) -> None:
+    def _enter_hm(self, cr: CompiledRobot, rs: RobotState, ctx: Ctx, t: float) -> None:
         rs.mode = Mode.HM
         rs.cut = None
         rs.interrupted_j = rs.j
-        p = ctx.P[k]
+        p = ctx.P[cr.idx]
         rs.stop = tuple(p) if p is not FAR_AWAY else rs.stop
-        rs.hm_rates = []
-        rs.hm_last_contrib = -_INF
-        if rs.between or invalid:
-            return
-        st = cr.subtasks[rs.i - 1]
-        tp = self._trig
-        d2 = (lambda c, st=st: math.dist(c.P[st.obj], st.target_now(c)))
-        feats = [(d2, True)] + list(st.rbar2_literals)
-        rs.hm_rates = [(RateEstimator(fn(ctx), t, tp.tau_fast, tp.tau_slow), fn, dec)
-                       for fn, dec in feats]
 
     def _hold(self, cr: CompiledRobot, rs: RobotState, reason: str) -> Decision:
         if rs.idle:
@@ -281,14 +325,14 @@ class Engine:
                    ) -> ModeSwitch:
         """HM -> AM: the cut-point j_k^* and the next subtask i_k^* (Eq. 11-13, Table I)."""
         rs.mode = Mode.AM
-        rs.hm_rates = []
         if rs.between:
             return ModeSwitch(cr.name, t, Mode.AM, "resume")
         i = rs.i
         st = cr.subtasks[i - 1]
         P = ctx.P
         tol = self._tol
-        pending = self._pending(st, ctx, rs.completed)
+        # f1 = 1(d_k^{i2}) as defined in Sec. IV.B: the geometry only (paper-notes N5).
+        pending = math.dist(P[st.obj], st.target_now(ctx)) > tol.target
         robot_far = math.dist(P[k], st.engage(ctx)) > ENGAGE_HYSTERESIS * tol.engage
         humans_far = True
         for h in self.model.human_idx:
@@ -338,11 +382,13 @@ class Engine:
                 prev = False
                 continue
             last = s.latest_target.get(o)
-            mine = rs.activated.get(st.i)
-            if (last is not None and mine is not None and last[0] > mine
-                    and last[1] != st.target_key):
-                prev = False
-                continue
+            if last is not None and last[1] != st.target_key:
+                mine = rs.activated.get(st.i)
+                # Taken on again after this subtask last ran, or, if it never ran, by a later
+                # subtask of the same robot: the goal was "updated in the future" (Eq. 8).
+                if (last[0] > mine) if mine is not None else (last[2] == k and last[3] > st.i):
+                    prev = False
+                    continue
             pending = self._pending(st, ctx, completed)
             if pending and not prev:
                 return st.i
@@ -352,6 +398,7 @@ class Engine:
     def _set(self, rs: RobotState, j: int, t: float) -> None:
         rs.j = j
         rs.first_entry.setdefault((rs.i, j), t)
+        rs.cut = None  # a cut-point is done once its phase is
 
     def _progress(self, k: int, cr: CompiledRobot, rs: RobotState, ctx: Ctx, t: float
                   ) -> Decision:
@@ -394,7 +441,7 @@ class Engine:
                 es.activations += 1
                 rs.activated[nxt] = es.activations
                 st = cr.subtasks[nxt - 1]
-                es.latest_target[st.obj] = (es.activations, st.target_key)
+                es.latest_target[st.obj] = (es.activations, st.target_key, k, nxt)
                 self._set(rs, 1, t)
                 continue
             st = cr.subtasks[rs.i - 1]
@@ -450,6 +497,7 @@ class Engine:
             if not r3 and not rb3:
                 rs.between = True
                 rs.withdraw = False
+                rs.cut = None
                 continue
             rs.grip = False
             return Decision(cr.name, Mode.AM, rs.i, Phase.LEAVE, not r3, st.home, False)

@@ -76,8 +76,7 @@ def environmental_features(pending: int, robot_far: int, humans_far: int, interr
                            i_star: int | None) -> tuple[int, int, int, int]:
     """f = [f1, f2, f3, f4] of Sec. IV.B for the interrupted subtask i.
 
-    f1 = 1(d_k^{i2}) (here with r̄_k^{i2}: a hold still needed is not complete), f2 = 1(d_k^{i1}),
-    f3 = 1(d_n^{ki}), f4 = 1(i - i_k^*).
+    f1 = 1(d_k^{i2}), f2 = 1(d_k^{i1}), f3 = 1(d_n^{ki}) (every human), f4 = 1(i - i_k^*).
     """
     f4 = 1 if (i_star is not None and interrupted - i_star > 0) else 0
     return (int(bool(pending)), int(bool(robot_far)), int(bool(humans_far)), f4)

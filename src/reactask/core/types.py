@@ -138,10 +138,17 @@ class Decision(NamedTuple):
 
     @property
     def phase_label(self) -> str:
-        """The label a timeline uses: approach / manipulate / leave / wait / idle."""
+        """The label a timeline uses: approach / manipulate / leave / wait / idle.
+
+        "wait" is a robot that stands still: stopped in HM, held at the end of an approach or a
+        leave by r̄, or waiting for an earlier cut-point."""
         if self.phase is None:
             return "idle"
-        if self.waiting or self.mode is Mode.HM:
+        if self.mode is Mode.HM or self.reason == "cut-point-order":
+            return "wait"
+        # A manipulate phase held by r̄ is still the active phase of Eq. (6): the robot holds
+        # or presses the object (a hold, a fix, a placed segment kept down).
+        if self.waiting and self.phase is not Phase.MANIPULATE:
             return "wait"
         return self.phase.label
 

@@ -1,0 +1,298 @@
+"""The benchmark of the engine's per-tick cost. A benchmark, never a timed test.
+
+Targets (from the issue):
+
+* ≤ 20 µs a step (``Engine.step``) on each of the paper's tasks (stacking, assembly, packing);
+* ≥ 10× faster than the same logic as a py_trees behaviour tree
+  (:mod:`reactask.baselines.pytrees_tree`) on the same observations;
+* ≤ 5 ms a step at 1000 robots × 10 subtasks.
+
+Timings depend on the machine, so nothing here asserts them: the tests check that the benchmark
+runs and returns well-formed numbers, and :func:`format_bench` prints PASS/MISS against the
+targets for a person to read.
+
+Method:
+
+* Paper tasks: one kinematic episode in automatic mode (``run_episode(spec)``, no scenario)
+  records every observation the engine saw. These are replayed through a fresh
+  ``Engine(spec)`` per repeat, and each ``engine.step(obs)`` is timed on its own with
+  ``time.perf_counter_ns()``. The same observations are replayed through a fresh py_trees
+  planner (``PyTreesPlanner.step``: observation handling plus ``root.tick_once()``). The engine is
+  deterministic, so every replay makes the same decisions as the recorded run.
+* Scaling: a synthetic task (:func:`scaling_spec`) with R robots, each with S pick-and-place
+  subtasks on its own objects, robots on a 2 m grid so that none interacts with another, no
+  collaboration terms. A kinematic world drives it for :data:`SCALING_TICKS` ticks at
+  ``dt = 0.01`` (3 s of simulated time: every robot is in the middle of its first subtasks), the
+  observations are recorded, and they are replayed through a fresh engine per repeat, timing
+  ``engine.step`` only.
+* Every figure is the **median over all timed steps of all repeats** (the steps of the repeats
+  pooled, not a median of per-repeat medians).
+* The garbage collector is disabled during each timed replay loop (``gc.disable()``, restored
+  afterwards; ``gc.collect()`` before each loop) so that a collection, whose cost depends on
+  everything else alive in the process, does not land in a step. The figures are the cost of
+  the step itself. A control loop that keeps the collector on pays it too: ``Engine.step``
+  turns the positions into one Python list per entity each tick, and at 1000 robots × 10
+  subtasks (11 001 entities) those allocations trigger collections often enough to move the
+  median and, much more, the tail (``gc.freeze()`` after building the engine helps).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import gc
+import math
+import os
+import platform
+import statistics
+import sys
+import time
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from ..core.engine import Engine
+from ..core.task import HumanSpec, ObjectSpec, Pattern, RobotSpec, SubtaskSpec, TaskSpec
+from ..core.types import Observation
+from ..specs.registry import find_task
+from ..worlds.kinematic import KinematicWorld
+from .runner import RunResult, run_episode
+
+PAPER_TASKS = ("stacking", "assembly", "packing")
+DEFAULT_SCALING: tuple[tuple[int, int], ...] = ((1, 10), (10, 10), (100, 10), (1000, 10))
+SCALING_TICKS = 300  # ticks driven for each scaling size (3 s at dt = 0.01)
+SCALING_DT = 0.01
+
+TARGET_STEP_US = 20.0  # per step on each paper task
+TARGET_SPEEDUP = 10.0  # engine vs the py_trees tree
+TARGET_SCALE_US = 5000.0  # per step at ...
+TARGET_SCALE_SIZE = (1000, 10)  # ... 1000 robots x 10 subtasks
+
+GRID = 2.0  # m between neighbouring robots of the scaling task
+
+
+# -- recording --------------------------------------------------------------------------------
+
+def record_episode(spec: TaskSpec, scenario: Any = None, *, dt: float = 0.01, seed: int = 0
+                   ) -> tuple[list[Observation], RunResult]:
+    """Run one kinematic episode (``run_episode``) and keep every observation the engine saw."""
+    world = KinematicWorld(spec, scenario, dt=dt, seed=seed)
+    observations: list[Observation] = []
+    observe = world.observe
+
+    def recording_observe() -> Observation:
+        obs = observe()
+        observations.append(obs)
+        return obs
+
+    world.observe = recording_observe  # type: ignore[method-assign]
+    result = run_episode(spec, scenario, world=world)
+    return observations, result
+
+
+def drive(spec: TaskSpec, ticks: int, *, dt: float = SCALING_DT) -> list[Observation]:
+    """Drive a kinematic world with the engine for ``ticks`` ticks; the observations seen."""
+    world = KinematicWorld(spec, dt=dt)
+    engine = Engine(spec)
+    out = []
+    for _ in range(ticks):
+        obs = world.observe()
+        out.append(obs)
+        world.step(engine.step(obs).decisions)
+    return out
+
+
+# -- timing -----------------------------------------------------------------------------------
+
+def _timed(step: Callable[[Observation], Any], observations: Sequence[Observation],
+           out: list[int]) -> None:
+    clock = time.perf_counter_ns
+    append = out.append
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        for obs in observations:
+            t0 = clock()
+            step(obs)
+            append(clock() - t0)
+    finally:
+        if enabled:
+            gc.enable()
+
+
+def time_engine(spec: TaskSpec, observations: Sequence[Observation], repeats: int) -> list[int]:
+    """Per-step ``Engine.step`` times in ns, a fresh engine per repeat, all repeats pooled."""
+    times: list[int] = []
+    for _ in range(max(1, repeats)):
+        engine = Engine(spec)
+        gc.collect()
+        _timed(engine.step, observations, times)
+    return times
+
+
+def time_pytrees(spec: TaskSpec, observations: Sequence[Observation], repeats: int
+                 ) -> list[int]:
+    """Per-step times in ns of the py_trees baseline, a fresh tree per repeat, pooled."""
+    from ..baselines.pytrees_tree import build_tree
+
+    times: list[int] = []
+    for _ in range(max(1, repeats)):
+        planner = build_tree(spec)
+        gc.collect()
+        _timed(planner.step, observations, times)
+    return times
+
+
+def _median_us(times_ns: Sequence[int]) -> float:
+    return statistics.median(times_ns) / 1000.0
+
+
+# -- the synthetic scaling task -----------------------------------------------------------------
+
+def scaling_spec(robots: int, subtasks: int) -> TaskSpec:
+    """R robots on a 2 m grid, each with S pick-and-place subtasks on its own objects.
+
+    Each robot's objects lie on a ring of radius 0.22 m around the point below its home and go
+    to a ring of radius 0.10 m (angles interleaved, so no object starts on another's target). No
+    collaboration terms; one human (absent: no scenario).
+    """
+    if robots < 1 or subtasks < 1:
+        raise ValueError("need at least one robot and one subtask")
+    cols = max(1, math.ceil(math.sqrt(robots)))
+    robot_specs = []
+    objects = []
+    for k in range(robots):
+        bx, by = (k % cols) * GRID, (k // cols) * GRID
+        home = (bx, by, 0.30)
+        subs = []
+        for i in range(subtasks):
+            a = 2.0 * math.pi * i / subtasks
+            b = a + math.pi / subtasks
+            name = f"o{k}_{i + 1}"
+            objects.append(ObjectSpec(name, (bx + 0.22 * math.cos(a), by + 0.22 * math.sin(a),
+                                             0.02)))
+            subs.append(SubtaskSpec(object=name, pattern=Pattern.PICK_AND_PLACE,
+                                    target=(bx + 0.10 * math.cos(b), by + 0.10 * math.sin(b),
+                                            0.02),
+                                    label=f"place {name}"))
+        robot_specs.append(RobotSpec(name=f"R{k}", home=home, subtasks=tuple(subs),
+                                     base=(bx, by - 0.3, 0.0)))
+    return TaskSpec(name=f"scaling_{robots}x{subtasks}", robots=tuple(robot_specs),
+                    objects=tuple(objects), humans=(HumanSpec("H", (0.0, -1.0, 0.25)),),
+                    description=f"synthetic: {robots} robots x {subtasks} pick-and-place "
+                                f"subtasks, no interaction")
+
+
+# -- machine ------------------------------------------------------------------------------------
+
+def _cpu_model() -> str:
+    found: dict[str, str] = {}
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as f:
+            for line in f:
+                key, sep, value = line.partition(":")
+                key = key.strip().lower()
+                if sep and value.strip() and key in ("model name", "hardware", "model",
+                                                     "cpu model"):
+                    found.setdefault(key, value.strip())
+    except OSError:
+        pass
+    for key in ("model name", "cpu model", "hardware", "model"):
+        if key in found:
+            return found[key]
+    return platform.processor() or platform.machine() or "unknown"
+
+
+def machine_info() -> dict[str, Any]:
+    try:
+        from importlib.metadata import PackageNotFoundError, version
+
+        pt = version("py_trees")
+    except PackageNotFoundError:  # pragma: no cover - py_trees is needed for the baseline
+        pt = "missing"
+    return {
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "implementation": sys.implementation.name,
+        "cpu": _cpu_model(),
+        "cores": os.cpu_count(),
+        "numpy": np.__version__,
+        "py_trees": pt,
+        "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+    }
+
+
+# -- the benchmark ------------------------------------------------------------------------------
+
+def run_bench(*, repeats: int = 5,
+              scaling: Sequence[tuple[int, int]] = DEFAULT_SCALING,
+              progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """Run the benchmark (see the module docstring); all times are median µs per step.
+
+    Returns ``{"machine": {...}, "tasks": {name: {"step_us", "py_trees_us", "ticks"}},
+    "scaling": [{"robots", "subtasks", "step_us"}, ...]}``.
+    """
+    say = progress or (lambda msg: None)
+    out: dict[str, Any] = {"machine": machine_info(), "tasks": {}, "scaling": []}
+    for name in PAPER_TASKS:
+        spec = find_task(name)
+        observations, result = record_episode(spec)
+        if not result.success:
+            raise RuntimeError(f"the {name} episode did not complete: {result.failure}")
+        eng = _median_us(time_engine(spec, observations, repeats))
+        tree = _median_us(time_pytrees(spec, observations, repeats))
+        out["tasks"][name] = {"step_us": eng, "py_trees_us": tree, "ticks": len(observations)}
+        say(f"{name}: {len(observations)} ticks, engine {eng:.1f} µs/step, "
+            f"py_trees {tree:.1f} µs/step ({tree / eng:.1f}x)")
+    for robots, subtasks in scaling:
+        spec = scaling_spec(robots, subtasks)
+        observations = drive(spec, SCALING_TICKS)
+        us = _median_us(time_engine(spec, observations, repeats))
+        del observations
+        out["scaling"].append({"robots": robots, "subtasks": subtasks, "step_us": us})
+        say(f"scaling {robots} robots x {subtasks} subtasks: engine {us:.1f} µs/step")
+    return out
+
+
+def _verdict(ok: bool) -> str:
+    return "PASS" if ok else "MISS"
+
+
+def format_bench(result: dict[str, Any]) -> str:
+    """A plain-text table of :func:`run_bench`'s figures, with PASS/MISS against the targets."""
+    m = result.get("machine", {})
+    lines = [
+        "reactask benchmark (median µs per step; a benchmark, not a test)",
+        f"  {m.get('date', '?')}  {m.get('cpu', '?')} ({m.get('cores', '?')} cores)",
+        f"  Python {m.get('python', '?')}, numpy {m.get('numpy', '?')}, "
+        f"py_trees {m.get('py_trees', '?')}, {m.get('platform', '?')}",
+        "",
+        f"{'task':<10} {'ticks':>6} {'engine':>10} {'≤20 µs':>7} {'py_trees':>10} "
+        f"{'speed-up':>9} {'≥10×':>5}",
+    ]
+    for name, r in result.get("tasks", {}).items():
+        eng, tree = r["step_us"], r["py_trees_us"]
+        speed = tree / eng if eng > 0 else math.inf
+        lines.append(f"{name:<10} {r['ticks']:>6d} {eng:>10.1f} "
+                     f"{_verdict(eng <= TARGET_STEP_US):>7} {tree:>10.1f} {speed:>8.1f}× "
+                     f"{_verdict(speed >= TARGET_SPEEDUP):>5}")
+    if result.get("scaling"):
+        lines += ["", f"{'robots × subtasks':<18} {'engine µs':>11} {'µs/robot':>9} "
+                      f"{'≤5 ms at 1000×10':>17}"]
+        for r in result["scaling"]:
+            size = (r["robots"], r["subtasks"])
+            verdict = (_verdict(r["step_us"] <= TARGET_SCALE_US)
+                       if size == TARGET_SCALE_SIZE else "—")
+            lines.append(f"{r['robots']:>7d} × {r['subtasks']:<8d} {r['step_us']:>11.1f} "
+                         f"{r['step_us'] / r['robots']:>9.2f} {verdict:>17}")
+    return "\n".join(lines)
+
+
+def main() -> None:  # pragma: no cover - a convenience: python -m reactask.eval.bench
+    t0 = time.perf_counter()
+    result = run_bench(progress=lambda s: print(s, file=sys.stderr, flush=True))
+    print(format_bench(result))
+    print(f"\ntotal {time.perf_counter() - t0:.1f} s")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

@@ -1,0 +1,97 @@
+"""The command line as a user or a script calls it."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from reactask.core import TABLE_I, builtin_matrix
+from reactask.specs.paper_tables import ROWS
+
+
+def cli(*args, ok=True):
+    p = subprocess.run([sys.executable, "-m", "reactask.cli.main", *args],
+                       capture_output=True, text=True, timeout=300)
+    if ok:
+        assert p.returncode == 0, p.stderr
+    return p
+
+
+def test_help_lists_the_commands():
+    out = cli("--help").stdout
+    for cmd in ("tasks", "check", "reaction", "run", "bench", "scenarios"):
+        assert cmd in out
+
+
+def test_tasks_json():
+    rows = json.loads(cli("tasks", "--json").stdout)
+    assert [r["name"] for r in rows] == ["stacking", "assembly", "packing"]
+    assert rows[1]["robots"] == {"A1": 5, "A2": 3}
+    assert rows[2]["robots"] == {"A1": 4, "A2": 4}
+    assert rows[0]["robots"]["A1"] >= 3 and rows[0]["humans"] == ["H"]
+    assert all(r["spec"].endswith(".yaml") for r in rows)
+
+
+def test_reaction_answers_every_combination_of_table_i():
+    # one process per matrix: ask each combination through the CLI entry point in-process
+    from reactask.cli import main as climod
+
+    for k, rows in TABLE_I.items():
+        m = builtin_matrix(k)
+        for pattern, phase in rows:
+            cells = [c for c in pattern.split(",")]
+            combos = [[]]
+            for c in cells:
+                combos = [x + [b] for x in combos for b in ((0, 1) if c == "-" else (int(c),))]
+            for f in combos:
+                assert m.phase(f) == phase
+    p = cli("reaction", "--matrix", "3", "--features", "1,0,1,1", "--json")
+    assert json.loads(p.stdout) == {"omega_h": [1, 0, 0], "phase": 1}
+    p = cli("reaction", "-m", "1", "-f", "1,0", "--json")
+    assert json.loads(p.stdout) == {"omega_h": [0, 1, 0], "phase": 2}
+    assert climod.app is not None
+
+
+@pytest.mark.parametrize("row", [ROWS[2], ROWS[12], ROWS[18]], ids=lambda r: r.case)
+def test_reaction_by_case_reports_the_paper_and_the_equation(row):
+    d = json.loads(cli("reaction", "--case", row.case, "--matrix", "3", "--json").stdout)
+    assert d["case"] == row.case and d["features"] == list(row.features)
+    assert (tuple(d["omega_h"]), d["phase"]) == row.expected[3]
+
+
+def test_reaction_rejects_bad_input_without_a_traceback():
+    for args in (["--features", "1,2"], ["--matrix", "3", "--features", "1,0"],
+                 ["--matrix", "4", "--features", "1,0"], ["--case", "S-(z)"], []):
+        p = cli("reaction", *args, ok=False)
+        assert p.returncode == 1, args
+        assert "error:" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_run_json_schema():
+    d = json.loads(cli("run", "stacking", "--scenario", "S-c", "--json").stdout)
+    assert d["task"] == "stacking" and d["scenario"] == "S-c" and d["success"] is True
+    assert d["sim_time"] > 0
+    seg = d["timeline"][0]
+    assert set(seg) == {"agent", "subtask", "phase", "mode", "start", "end"}
+    assert {s["phase"] for s in d["timeline"]} <= {"approach", "manipulate", "leave", "wait"}
+    assert {s["mode"] for s in d["timeline"]} == {"AM", "HM"}
+    back = [s for s in d["mode_switches"] if s["to"] == "AM" and s["features"]]
+    assert back[0]["features"] == [1, 0, 1, 1] and back[0]["omega_h"] == [1, 0, 0]
+    assert back[0]["cut_phase"] == 1 and back[0]["next_subtask"] == 2
+    assert {"agent", "time", "to", "features", "omega_h", "cut_phase",
+            "next_subtask"} <= set(back[0])
+
+
+def test_run_writes_a_chart_and_rejects_a_scenario_of_another_task(tmp_path):
+    png = tmp_path / "chart.png"
+    p = cli("run", "packing", "--png", str(png))
+    assert png.read_bytes()[:4] == b"\x89PNG" and "A2" in p.stdout
+    p = cli("run", "packing", "--scenario", "S-a", ok=False)
+    assert p.returncode == 1 and "written for task 'stacking'" in p.stderr
+
+
+def test_check_shipped_and_missing():
+    assert "valid" in cli("check", "assembly").stdout
+    p = cli("check", "nope.yaml", ok=False)
+    assert p.returncode == 1 and "cannot read" in p.stderr and "Traceback" not in p.stderr

@@ -1,0 +1,183 @@
+"""Tier 3: run the kinematic world with the engine in the loop and assert the timeline."""
+
+import json
+import math
+
+import pytest
+
+from reactask.core import Mode
+from reactask.eval.runner import run_episode
+from reactask.specs import find_scenario, find_task, scenario_names, task_names
+
+PHASE_ORDER = {"approach": 1, "manipulate": 2, "leave": 3}
+
+
+def compress(result, agent):
+    """(subtask, phase) in order, AM segments only, waits dropped, repeats merged."""
+    out = []
+    for s in result.segments(agent):
+        if s.mode != "AM" or s.phase == "wait":
+            continue
+        key = (s.subtask, s.phase)
+        if not out or out[-1] != key:
+            out.append(key)
+    return out
+
+
+def full(n):
+    return [(i, p) for i in range(1, n + 1) for p in ("approach", "manipulate", "leave")]
+
+
+# -- automatic mode ----------------------------------------------------------------------------
+
+def test_stacking_automatic_mode_runs_every_phase_in_order():
+    r = run_episode(find_task("stacking"))
+    assert r.success, r.failure
+    # O4 and O5 are never added: three subtasks, each approach -> manipulate -> leave
+    assert compress(r, "A1") == full(3)
+    assert r.mode_switches == []
+
+
+def test_assembly_automatic_mode_with_the_waits_of_fig4():
+    r = run_episode(find_task("assembly"))
+    assert r.success, r.failure
+    assert compress(r, "A1") == full(5)
+    assert compress(r, "A2") == full(3)
+    seg = {a: r.segments(a) for a in ("A1", "A2")}
+    # A2 waits at the start (r̄_2^0) until A1 has threaded the bar and is home
+    first = seg["A2"][0]
+    a1_s2_leave_end = max(s.end for s in seg["A1"] if s.subtask == 2)
+    assert (first.subtask, first.phase) == (0, "wait") and first.end >= a1_s2_leave_end - 5
+    # A1 waits after S2 (r̄_1^2) until A2 has finished S1
+    a2_s1_end = max(s.end for s in seg["A2"] if s.subtask == 1 and s.phase == "leave")
+    a1_wait = [s for s in seg["A1"] if s.subtask == 2 and s.phase == "wait"]
+    assert a1_wait and a1_wait[0].end == pytest.approx(a2_s1_end, abs=0.02)
+    # A1 holds the bar (S3) while A2 pushes YR (S2)
+    hold = [s for s in seg["A1"] if s.subtask == 3 and s.phase in ("wait", "manipulate")]
+    push = [s for s in seg["A2"] if s.subtask == 2 and s.phase == "manipulate"][0]
+    assert min(s.start for s in hold) <= push.start and max(s.end for s in hold) >= push.end
+    # both arms carry the bar together (S_1^5 and S_2^3 manipulate overlap)
+    c1 = [s for s in seg["A1"] if s.subtask == 5 and s.phase == "manipulate"][0]
+    c2 = [s for s in seg["A2"] if s.subtask == 3 and s.phase == "manipulate"][-1]
+    assert abs(c1.start - c2.start) < 0.05 and abs(c1.end - c2.end) < 0.05
+    # the blocks rode on the bar to the frame: at their targets in the bar's frame
+    bar = r.final_objects["bar"]
+    assert math.dist(bar, (0.0, 0.30, 0.16)) <= 0.01
+    assert math.dist(r.final_objects["YL"], (bar[0] - 0.03, bar[1], bar[2])) <= 0.011
+
+
+def test_packing_automatic_mode_alternates_placing_and_fixing():
+    r = run_episode(find_task("packing"))
+    assert r.success, r.failure
+    assert compress(r, "A1") == full(4)
+    assert compress(r, "A2") == full(4)
+    seg = {a: r.segments(a) for a in ("A1", "A2")}
+
+    def span(agent, i, phases=("manipulate", "wait")):
+        ss = [s for s in seg[agent] if s.subtask == i and s.phase in phases]
+        return min(s.start for s in ss), max(s.end for s in ss)
+
+    # A1 holds c1 in the box until A2 presses it; A2 presses until A1 holds c2: the segment
+    # is never free (the manipulate/wait spans overlap pairwise in the paper's order)
+    pairs = [(("A1", 1), ("A2", 1)), (("A2", 1), ("A1", 2)), (("A1", 2), ("A2", 2)),
+             (("A2", 2), ("A1", 3)), (("A1", 3), ("A2", 3)), (("A2", 3), ("A1", 4)),
+             (("A1", 4), ("A2", 4))]
+    for (a, i), (b, j) in pairs:
+        s_a, s_b = span(a, i), span(b, j)
+        # (the hand-over happens within one tick: the first arm lets go as the second presses)
+        assert s_b[0] <= s_a[1], f"{b}.{j} starts pressing only after {a}.{i} let go"
+
+
+# -- the interaction cases of Sec. V.B (stacking) ---------------------------------------------
+
+def cuts(result):
+    return [s for s in result.mode_switches if s.to is Mode.AM and s.features is not None]
+
+
+def assert_expected_cuts(result, scenario):
+    """The scenario's expected cut-points appear, in order, among the switches back to AM."""
+    got = cuts(result)
+    k = 0
+    for want in scenario.expect.cut:
+        while k < len(got) and not all(
+                getattr(got[k], {"subtask": "cut_subtask"}.get(key, key)) ==
+                (tuple(val) if isinstance(val, list) else val)
+                for key, val in want.items() if key != "agent") or (
+                k < len(got) and got[k].agent != want["agent"]):
+            k += 1
+        assert k < len(got), (f"{scenario.name}: expected cut {want} not found in "
+                              f"{[(c.agent, c.features, c.cut_phase) for c in got]}")
+        k += 1
+
+
+@pytest.mark.parametrize("name", scenario_names("stacking"))
+def test_stacking_case(name):
+    sc = find_scenario(name)
+    r = run_episode(find_task(sc.task), sc)
+    assert r.success, r.failure
+    assert_expected_cuts(r, sc)
+
+
+def test_s_c_returns_o3_where_it_was_grasped_then_redoes_s2_and_s3():
+    r = run_episode(find_task("stacking"), find_scenario("S-c"))
+    seq = compress(r, "A1")
+    k = seq.index((3, "manipulate"))
+    # after the cut: approach (carrying O3 back), leave, then S2 and S3 again from the start
+    assert seq[k + 1:k + 9] == [(3, "approach"), (3, "leave")] + full(3)[3:9]
+    cut = cuts(r)[0]
+    assert (cut.features, cut.omega_h, cut.cut_phase, cut.next_subtask) == \
+        ((1, 0, 1, 1), (1, 0, 0), 1, 2)
+
+
+def test_s_b_and_s_d_added_objects_extend_the_sequence():
+    for name, added in (("S-b", 4), ("S-d", 5)):
+        r = run_episode(find_task("stacking"), find_scenario(name))
+        seq = compress(r, "A1")
+        assert (added, "manipulate") in seq and seq[-1] == (added, "leave"), name
+
+
+def test_s_f_take_over_the_robot_lets_go_and_the_person_finishes():
+    r = run_episode(find_task("stacking"), find_scenario("S-f"))
+    seq = compress(r, "A1")
+    k = seq.index((4, "manipulate"))
+    # S-(f)-1: leave (open the gripper); S-(f)-2: the person placed O4, A1 keeps leaving
+    assert seq[k + 1] == (4, "leave")
+    assert (4, "approach") not in seq[k + 1:]  # never goes back for O4
+    o4 = r.final_objects["O4"]
+    assert math.dist(o4, (0.08, 0.02, 0.02)) <= 0.01
+
+
+def test_hm_segments_are_stops():
+    r = run_episode(find_task("stacking"), find_scenario("S-a"))
+    hm = [s for s in r.timeline if s.mode == "HM"]
+    assert hm and all(s.phase == "wait" for s in hm)
+
+
+# -- determinism sweep over every task and scenario ----------------------------------------------
+
+SWEEP = [(t, None) for t in task_names()] + [
+    (find_scenario(n).task, n) for n in scenario_names()]
+
+
+@pytest.mark.parametrize("task,scenario", SWEEP, ids=[f"{t}-{s or 'AM'}" for t, s in SWEEP])
+def test_every_task_and_scenario_is_deterministic_and_completes(task, scenario):
+    spec = find_task(task)
+    sc = find_scenario(scenario) if scenario else None
+    a = run_episode(spec, sc).to_json()
+    b = run_episode(spec, sc).to_json()
+    assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
+    assert a["success"], a["failure"]
+    # invariants of every timeline: contiguous, non-overlapping segments per robot
+    for agent in {s["agent"] for s in a["timeline"]}:
+        segs = [s for s in a["timeline"] if s["agent"] == agent]
+        for x, y in zip(segs, segs[1:]):
+            assert x["end"] <= y["start"] + 1e-9
+        # a robot never runs a phase of a subtask before the earlier phases of it (AM)
+        last = {}
+        for s in segs:
+            if s["mode"] != "AM" or s["phase"] not in PHASE_ORDER or not s["subtask"]:
+                continue
+            j = PHASE_ORDER[s["phase"]]
+            if j == 2:
+                assert last.get(s["subtask"]) in (1, 2), (agent, s)
+            last[s["subtask"]] = j
