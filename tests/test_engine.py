@@ -116,7 +116,8 @@ def test_start_gate_and_collaboration_wait():
     assert (a2.subtask, a2.phase) == (1, Phase.APPROACH)
     # A2 at B: the fix is in place at once (r2 = 0) but r̄2 holds while A1 is still at C
     a2 = drv.d(drv.tick(A2=(0.0, 0.2, 0.02)), "A2")
-    assert (a2.phase, a2.waiting, a2.phase_label) == (Phase.MANIPULATE, True, "wait")
+    # (a manipulate held by r̄ is still the active phase: it is labelled "manipulate")
+    assert (a2.phase, a2.waiting, a2.phase_label) == (Phase.MANIPULATE, True, "manipulate")
     a2 = drv.d(drv.tick(A1=HOME1), "A2")
     assert a2.phase is Phase.LEAVE
 

@@ -169,10 +169,10 @@ def test_contribution_trigger_polarity():
     assert contribution_trigger([(-0.005, True)], 0.01) == 0  # below ε: no change
 
 
-def test_rate_estimator_slope_of_a_ramp():
+def test_rate_estimator_slope_of_a_ramp_is_exact_at_any_sampling():
     est = RateEstimator(0.0, 0.0, 0.04, 0.2)
-    rate = 0.0
-    for n in range(1, 301):  # 3 s of a ramp at -0.1 m/s, 100 Hz
-        rate = est.update(-0.1 * n * 0.01, n * 0.01)
-    # A sampled EMA lags by slightly less than τ (by about dt/2): a 0.1 % slope error.
-    assert rate == pytest.approx(-0.1, rel=5e-3)
+    t, rate = 0.0, 0.0
+    for n in range(300):  # a ramp at -0.1 m/s, sampled every 1..20 ms
+        t += 0.001 + 0.019 * ((n * 7919) % 13) / 12
+        rate = est.update(-0.1 * t, t)
+    assert rate == pytest.approx(-0.1, rel=1e-9)

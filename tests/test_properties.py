@@ -147,9 +147,6 @@ def test_truth_table_bad_rows():
         CoefficientMatrix.from_truth_table("t", [])
 
 
-@pytest.mark.xfail(strict=True, reason="reaction.py:94 sets n from the first row before checking "
-                   "1 <= n <= 4, so a 5-feature first row is reported as 'expected 5 features, "
-                   "got ...' (a self-contradictory message) instead of 'expected 1 to 4'")
 def test_truth_table_too_many_features_message():
     with pytest.raises(MatrixError) as e:
         CoefficientMatrix.from_truth_table("t", [("-, -, -, -, -", 1)])
@@ -214,8 +211,9 @@ def _base(task: str):
     return spec, tuple(out)
 
 
-_PRESENCE = st.integers(0, 9).map(
-    lambda v: Presence.ABSENT if v < 6 else Presence.TRACKED if v < 9 else Presence.UNKNOWN)
+# Mostly absent (so that phases advance), often tracked, sometimes unknown.
+_PRESENCE = st.sampled_from((Presence.ABSENT,) * 6 + (Presence.TRACKED,) * 3
+                            + (Presence.UNKNOWN,))
 _UNIT = st.floats(-1.0, 1.0, allow_nan=False)
 _VEC = st.tuples(_UNIT, _UNIT, _UNIT)
 # (entity, kind, vector): kind 0 teleport into the box, 1 jitter by up to 5 mm, 2 jitter by up
@@ -305,12 +303,11 @@ def _check_invariants(spec, stream):
             m = engine.monitor(d.agent)
             assert len(m) == 3 * len(spec.robots[k].subtasks)
             assert set(m) <= {0, 1} and sum(m) <= 1, (n, d, m)
-            # A robot held by an earlier cut-point (reason "cut-point-order") reports the phase
-            # it was interrupted in, not the cut phase its monitor is at: a known inconsistency,
-            # pinned by test_cut_point_order_decision_matches_monitor (xfail) below.
             if (sum(m) == 1 and d.mode is Mode.AM and d.subtask is not None
-                    and d.subtask >= 1 and d.phase is not None
-                    and d.reason != "cut-point-order"):
+                    and d.subtask >= 1 and d.phase is not None):
+                assert m.index(1) == 3 * (d.subtask - 1) + (d.phase - 1), (n, d, m)
+            # ... and a robot holding in HM is held at the phase its monitor is at.
+            if sum(m) == 1 and d.mode is Mode.HM:
                 assert m.index(1) == 3 * (d.subtask - 1) + (d.phase - 1), (n, d, m)
             # (iii) HM holds still where the robot stopped; fail safe on unknown humans.
             if d.mode is Mode.HM:
@@ -350,7 +347,7 @@ def _engine_properties(task, stream, cut):
     assert _run(fresh2, stream[cut:]) == ticks[cut:]
 
 
-ENGINE = settings(max_examples=40, deadline=None, database=None,
+ENGINE = settings(max_examples=60, deadline=None, database=None,
                   suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 
@@ -405,10 +402,6 @@ def _two_arms() -> TaskSpec:
     )
 
 
-@pytest.mark.xfail(strict=True, reason="engine.py _progress, 'cut-point-order' branch: a robot "
-                   "waiting for an earlier cut-point returns Decision.phase = the interrupted "
-                   "phase (rs.interrupted_j) while rs.j, and so engine.monitor(), is already at "
-                   "the cut phase j*: m_k and the decision disagree")
 def test_cut_point_order_decision_matches_monitor():
     engine = Engine(_two_arms())
     home = {"A1": (-0.2, -0.1, 0.3), "A2": (0.2, -0.1, 0.3), "P": (-0.2, 0.2, 0.02),
@@ -471,10 +464,6 @@ def test_rate_estimator_converges_when_sampled_fast(a, b, t0, dts):
     assert abs(_ramp_estimate(a, b, t0, dts) - b) < 1e-3
 
 
-@pytest.mark.xfail(strict=True, reason="trigger.py RateEstimator: gain = 1/(tau_slow - tau_fast) "
-                   "is the continuous-time lag difference; sampled at a constant dt the EMA lag is "
-                   "dt/(exp(dt/tau) - 1), so the estimate is biased by ~ b dt^2/(12 tau_f tau_s) "
-                   "(4.2e-3 for b = 1 m/s, dt = 0.02 s), more under irregular dt")
 def test_rate_estimator_within_1e3_of_unit_ramp_at_50hz():
     rate = _ramp_estimate(0.0, 1.0, 0.0, [0.02])
     assert abs(rate - 1.0) < 1e-3, rate

@@ -14,6 +14,7 @@ from typing import Any, Optional
 import typer
 from rich.console import Console
 from rich.table import Table
+from rich.text import Text
 
 from ..core.reaction import MatrixError, builtin_matrix
 from ..core.task import SpecError
@@ -25,7 +26,7 @@ app = typer.Typer(
     help="Human-aware reactive task planning of sequential robotic manipulation tasks.",
 )
 out = Console(soft_wrap=True)
-err = Console(stderr=True)
+err = Console(stderr=True, soft_wrap=True)
 
 
 class UserError(Exception):
@@ -237,7 +238,8 @@ def main() -> None:
     try:
         app()
     except (SpecError, UserError, MatrixError) as e:
-        err.print(f"[red]error:[/red] {e}", highlight=False)
+        # The message may quote the user's own text: never read it as markup.
+        err.print(Text.assemble(("error:", "red"), " ", str(e)), highlight=False)
         sys.exit(1)
 
 

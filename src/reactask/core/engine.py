@@ -56,7 +56,6 @@ class RobotState:
     watch: tuple[int, list[tuple[RateEstimator, object, bool]]] | None = None
     hm_last_contrib: float = -_INF
     cut: Cut | None = None
-    interrupted_j: int = 3
 
 
 @dataclass
@@ -311,7 +310,6 @@ class Engine:
     def _enter_hm(self, cr: CompiledRobot, rs: RobotState, ctx: Ctx, t: float) -> None:
         rs.mode = Mode.HM
         rs.cut = None
-        rs.interrupted_j = rs.j
         p = ctx.P[cr.idx]
         rs.stop = tuple(p) if p is not FAR_AWAY else rs.stop
 
@@ -415,7 +413,7 @@ class Engine:
                 for m, other in enumerate(self.state.robots):
                     oc = other.cut
                     if m != k and oc is not None and oc.rank < cut.rank and other.mode is Mode.AM:
-                        return Decision(cr.name, Mode.AM, rs.i, _PHASES[rs.interrupted_j], True,
+                        return Decision(cr.name, Mode.AM, rs.i, _PHASES[rs.j], True,
                                         rs.stop, rs.grip, "cut-point-order", False)
         for _ in range(12):
             if rs.between:

@@ -88,10 +88,12 @@ class CoefficientMatrix:
             cells = tuple(c.strip() for c in str(pattern).replace(" ", "").split(","))
             if any(c not in ("0", "1", "-") for c in cells):
                 raise MatrixError(f"row {k}: features must be 0, 1 or -, got {pattern!r}")
+            if not 1 <= len(cells) <= 4:
+                raise MatrixError(f"row {k}: expected 1 to 4 features, got {pattern!r}")
             if n is None:
                 n = len(cells)
-            if len(cells) != n or not 1 <= n <= 4:
-                raise MatrixError(f"row {k}: expected {n or '1 to 4'} features, got {pattern!r}")
+            if len(cells) != n:
+                raise MatrixError(f"row {k}: expected {n} features like row 1, got {pattern!r}")
             if phase not in (1, 2, 3):
                 raise MatrixError(f"row {k}: phase must be 1, 2 or 3, got {phase!r}")
             parsed.append((cells, int(phase)))

@@ -16,25 +16,35 @@ from .task import TriggerParams
 
 
 class RateEstimator:
-    """d/dt of a scalar signal sampled at irregular times."""
+    """d/dt of a scalar signal sampled at irregular times.
 
-    __slots__ = ("fast", "slow", "t", "tf", "ts", "gain")
+    Each EMA lags a ramp by L, with L <- (1 - α)(L + dt) at every sample (α = 1 - exp(-dt/τ));
+    (fast - slow) / (L_slow - L_fast) is then exactly the slope of a ramp, whatever the sampling.
+    """
+
+    __slots__ = ("fast", "slow", "lf", "ls", "t", "tf", "ts")
 
     def __init__(self, value: float, t: float, tau_fast: float, tau_slow: float) -> None:
         self.fast = value
         self.slow = value
+        self.lf = 0.0
+        self.ls = 0.0
         self.t = t
         self.tf = tau_fast
         self.ts = tau_slow
-        self.gain = 1.0 / (tau_slow - tau_fast)
 
     def update(self, value: float, t: float) -> float:
         dt = t - self.t
         self.t = t
         if dt > 0.0:
-            self.fast += (1.0 - math.exp(-dt / self.tf)) * (value - self.fast)
-            self.slow += (1.0 - math.exp(-dt / self.ts)) * (value - self.slow)
-        return (self.fast - self.slow) * self.gain
+            kf = math.exp(-dt / self.tf)
+            ks = math.exp(-dt / self.ts)
+            self.fast += (1.0 - kf) * (value - self.fast)
+            self.slow += (1.0 - ks) * (value - self.slow)
+            self.lf = kf * (self.lf + dt)
+            self.ls = ks * (self.ls + dt)
+        gap = self.ls - self.lf
+        return (self.fast - self.slow) / gap if gap > 1e-12 else 0.0
 
 
 class HumanMotion:

@@ -13,6 +13,7 @@ from typing import Any, Callable
 import yaml
 
 from ..core.reaction import MatrixError, CoefficientMatrix, builtin_matrix
+from ..core.task import _vec
 from ..core.task import (CollabTerm, HumanSpec, ObjectSpec, Pattern, RobotSpec, SpecError,
                          SubtaskSpec, TaskSpec, Tolerances, TriggerParams)
 
@@ -24,9 +25,11 @@ class _Doc:
         self.file = file
         self.lines: dict[str, int] = {}
 
-    def build(self, node: yaml.Node, path: str) -> Any:
-        self.lines[path] = node.start_mark.line + 1
+    def build(self, node: yaml.Node, path: str, line: int | None = None) -> Any:
+        # A field's line is its key's line (a block value starts on the next one).
+        self.lines[path] = line or node.start_mark.line + 1
         if isinstance(node, yaml.MappingNode):
+            _LOADER.flatten_mapping(node)  # YAML merge keys (<<)
             out: dict[str, Any] = {}
             for k, v in node.value:
                 key = self._scalar(k)
@@ -37,7 +40,7 @@ class _Doc:
                 if key in out:
                     raise SpecError(_join(path, key), "this key appears twice",
                                     file=self.file, line=k.start_mark.line + 1)
-                out[key] = self.build(v, _join(path, key))
+                out[key] = self.build(v, _join(path, key), k.start_mark.line + 1)
             return out
         if isinstance(node, yaml.SequenceNode):
             return [self.build(v, f"{path}[{n}]") for n, v in enumerate(node.value, start=1)]
@@ -130,7 +133,7 @@ def _matrix(v: Any, path: str) -> CoefficientMatrix:
         raise SpecError(path, "give either 'matrix: 1|2|3' or a 'truth_table'")
     if "matrix" in d:
         k = d["matrix"]
-        if k not in (1, 2, 3):
+        if type(k) is not int or k not in (1, 2, 3):
             raise SpecError(_join(path, "matrix"), f"expected 1, 2 or 3 (Ω_H^1..3), got {k!r}")
         return builtin_matrix(k)
     rows = d["truth_table"]
@@ -221,7 +224,8 @@ def _humans(v: Any, path: str) -> tuple[HumanSpec, ...]:
     for name, h in _named(v, path, "humans").items():
         hp = _join(path, name)
         d = _fields(h or {}, hp, {"start"})
-        out.append(HumanSpec(name, tuple(d["start"]) if "start" in d else None))
+        start = _vec(_join(hp, "start"), d["start"]) if "start" in d else None
+        out.append(HumanSpec(name, start))
     return tuple(out)
 
 
@@ -264,12 +268,19 @@ def load_task(path: str | Path) -> TaskSpec:
         text = p.read_text(encoding="utf-8")
     except OSError as e:
         raise SpecError("", f"cannot read the file: {e.strerror or e}", file=file) from None
+    except UnicodeDecodeError as e:
+        line = p.read_bytes()[: e.start].count(b"\n") + 1
+        raise SpecError("", "the file is not UTF-8 text", file=file, line=line) from None
     doc = _Doc(file)
     try:
         node = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.reader.ReaderError as e:
+        line = text[: e.position].count("\n") + 1
+        raise SpecError("", f"not valid YAML: character {e.character!r} is not allowed",
+                        file=file, line=line) from None
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
-        msg = getattr(e, "problem", None) or str(e)
+        msg = " ".join(str(getattr(e, "problem", None) or e).split())
         raise SpecError("", f"not valid YAML: {msg}", file=file,
                         line=mark.line + 1 if mark else None) from None
     if node is None:
@@ -278,5 +289,10 @@ def load_task(path: str | Path) -> TaskSpec:
     try:
         data = doc.build(node, "")
         return task_from_data(data, source=file)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        msg = " ".join(str(getattr(e, "problem", None) or e).split())
+        raise SpecError("", f"not valid YAML: {msg}", file=file,
+                        line=mark.line + 1 if mark else None) from None
     except SpecError as e:
         raise e.located(file, e.line or doc.line(e.path)) from None
