@@ -74,9 +74,12 @@ class EngineState:
 class Engine:
     """Human-aware reactive task planning for one task (Sec. III-IV).
 
-    >>> engine = Engine(spec)
-    >>> tick = engine.step(engine.observation(t, {"A1": ee, "H": hand, "B1": block, ...}))
-    >>> for d in tick.decisions: send(d.agent, d.target, d.grip)
+    Example::
+
+        engine = Engine(spec)
+        tick = engine.step(engine.observation(t, {"A1": ee, "H": hand, "O1": block}))
+        for d in tick.decisions:
+            send(d.agent, d.target, d.grip)
     """
 
     def __init__(self, spec: TaskSpec) -> None:
@@ -346,10 +349,11 @@ class Engine:
         if rs.withdraw and i not in rs.grasp:
             o = self.spec.objects[self.model.object_names.index(st.obj_name)]
             rs.grasp[i] = (o.position, tuple(a + b for a, b in zip(o.position, st.offset)))
+        # Rank: when this phase first ran; a phase never run yet comes after all (N11).
+        rank = rs.first_entry.get((i, j), _INF)
         rs.j = j
         rs.first_entry.setdefault((i, j), t)
-        rank = rs.first_entry[(i, j)] if (i, j) in rs.first_entry else _INF
-        rs.cut = Cut(rank if rank < t else _INF, i, j)
+        rs.cut = Cut(rank, i, j)
         return ModeSwitch(cr.name, t, Mode.AM, "cut-point", f, diag, i, j, i_star)
 
     # -- automatic mode ---------------------------------------------------------------------

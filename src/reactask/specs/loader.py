@@ -260,6 +260,13 @@ def task_from_data(data: Any, *, source: str | None = None) -> TaskSpec:
     )
 
 
+def _yaml_error(e: yaml.YAMLError, file: str) -> SpecError:
+    mark = getattr(e, "problem_mark", None)
+    msg = " ".join(str(getattr(e, "problem", None) or e).split())
+    return SpecError("", f"not valid YAML: {msg}", file=file,
+                     line=mark.line + 1 if mark else None)
+
+
 def load_task(path: str | Path) -> TaskSpec:
     """Load a task spec file. Raises :class:`SpecError` (with file and line) on any problem."""
     p = Path(path)
@@ -279,20 +286,14 @@ def load_task(path: str | Path) -> TaskSpec:
         raise SpecError("", f"not valid YAML: character {e.character!r} is not allowed",
                         file=file, line=line) from None
     except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        msg = " ".join(str(getattr(e, "problem", None) or e).split())
-        raise SpecError("", f"not valid YAML: {msg}", file=file,
-                        line=mark.line + 1 if mark else None) from None
+        raise _yaml_error(e, file) from None
     if node is None:
         raise SpecError("", "the file is empty; a task needs name, robots and objects",
                         file=file)
     try:
         data = doc.build(node, "")
         return task_from_data(data, source=file)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        msg = " ".join(str(getattr(e, "problem", None) or e).split())
-        raise SpecError("", f"not valid YAML: {msg}", file=file,
-                        line=mark.line + 1 if mark else None) from None
+    except yaml.YAMLError as e:  # e.g. a bad merge key, found while building
+        raise _yaml_error(e, file) from None
     except SpecError as e:
         raise e.located(file, e.line or doc.line(e.path)) from None
