@@ -189,8 +189,10 @@ def test_h_e_keeps_a_robot_in_hm_while_the_other_agents_work_for_it():
     drv.tick()
     t = drv.tick(H=(0.5, 0.6, 0.3))
     assert all(d.mode is Mode.HM for d in t.decisions)
+    drv_switches = []
     for _ in range(60):  # the person stands still: A1 returns to AM
         t = drv.tick(H=(0.5, 0.6, 0.3))
+        drv_switches += t.switches
     assert drv.d(t, "A1").mode is Mode.AM
     # A1 carries C toward its target at 0.1 m/s; A2 must stay in HM, contributing
     c = np.array([0.1, 0.2, 0.02])
@@ -200,10 +202,11 @@ def test_h_e_keeps_a_robot_in_hm_while_the_other_agents_work_for_it():
         c = c + (goal - c) / np.linalg.norm(goal - c) * 0.001
         t = drv.tick(A1=tuple(c), C=tuple(c), H=(0.5, 0.6, 0.3))
         reasons.append(drv.d(t, "A2").reason)
-    # A2's cut-point (leave, never run before) waits for A1's earlier one (manipulate S_1^1),
-    # and once A1's progress shows up in A2's features, A2 is back in HM: "A2 waits for A1
-    # before leaving to reset" (P-(c)-1).
-    assert reasons[0] == "cut-point-order"
+    # A2 went back to its fix (f1 = 1: the fix is still needed -> j* = 2), and once A1's
+    # progress shows up in A2's features, A2 is back in HM: "A2 waits for A1 before leaving
+    # to reset" (P-(c)-1).
+    first_cut = [s for s in drv_switches if s.agent == "A2" and s.to is Mode.AM][0]
+    assert first_cut.features == (1, 0, 1, 0) and first_cut.cut_phase == 2
     assert reasons[-1] == "human-contributing" and "human-moving" not in reasons
     for _ in range(200):  # the rate estimate decays (τ_slow), then h_e settles
         t = drv.tick(A1=tuple(goal), C=tuple(goal), H=(0.5, 0.6, 0.3))
@@ -256,7 +259,7 @@ def test_withdraw_returns_the_held_object_to_where_it_was_grasped():
     assert (sw.features, sw.cut_phase, sw.next_subtask) == ((1, 0, 1, 1), 1, 1)
     d = drv.d(t)
     assert (d.subtask, d.phase, d.withdraw, d.grip) == (2, Phase.APPROACH, True, True)
-    assert d.target == grasp_ee
+    assert d.target == pytest.approx(grasp_ee)  # drives C back to where it was grasped
     d = drv.d(drv.tick(A1=grasp_ee, C=(0.1, 0.2, 0.02)))
     assert (d.subtask, d.phase, d.grip) == (2, Phase.LEAVE, False)
     d = drv.d(drv.tick(A1=HOME1))

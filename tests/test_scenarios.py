@@ -88,7 +88,7 @@ def test_packing_automatic_mode_alternates_placing_and_fixing():
         assert s_b[0] <= s_a[1], f"{b}.{j} starts pressing only after {a}.{i} let go"
 
 
-# -- the interaction cases of Sec. V.B (stacking) ---------------------------------------------
+# -- the interaction cases of Sec. V.B ---------------------------------------------------------
 
 def cuts(result):
     return [s for s in result.mode_switches if s.to is Mode.AM and s.features is not None]
@@ -110,8 +110,8 @@ def assert_expected_cuts(result, scenario):
         k += 1
 
 
-@pytest.mark.parametrize("name", scenario_names("stacking"))
-def test_stacking_case(name):
+@pytest.mark.parametrize("name", scenario_names())
+def test_case_reaches_the_expected_cut_points_and_completes(name):
     sc = find_scenario(name)
     r = run_episode(find_task(sc.task), sc)
     assert r.success, r.failure
@@ -145,6 +145,43 @@ def test_s_f_take_over_the_robot_lets_go_and_the_person_finishes():
     assert (4, "approach") not in seq[k + 1:]  # never goes back for O4
     o4 = r.final_objects["O4"]
     assert math.dist(o4, (0.08, 0.02, 0.02)) <= 0.01
+
+
+def test_a_b_the_person_does_s4_so_a1_skips_it():
+    r = run_episode(find_task("assembly"), find_scenario("A-b"))
+    seq = compress(r, "A1")
+    k = seq.index((3, "leave"))
+    assert seq[k + 1] == (5, "approach") and (4, "approach") not in seq
+
+
+def test_a_c_a1_grasps_the_bar_again_before_a2_lets_go_and_redoes_its_push():
+    """Fig. 11: A2's cut-point (release the bar) waits for A1's earlier one (grasp it)."""
+    r = run_episode(find_task("assembly"), find_scenario("A-c"))
+    a1_cut, a2_cut = [c for c in cuts(r)][:2]
+    t = a1_cut.time
+    assert a2_cut.time == t
+    a1 = [s for s in r.segments("A1") if s.start >= t]
+    a2 = [s for s in r.segments("A2") if s.start >= t]
+    # A1 approaches the bar's hold point at once ...
+    assert (a1[0].subtask, a1[0].phase) == (3, "approach")
+    # ... while A2 waits, holding, until A1 has it; then A2 carries/releases and leaves
+    assert (a2[0].subtask, a2[0].phase) == (3, "wait")
+    assert a2[0].end == pytest.approx(a1[0].end, abs=0.02)
+    # A1 keeps holding the bar while A2 redoes the push (S2), then the task goes on
+    push = [s for s in a2 if s.subtask == 2 and s.phase == "manipulate"][0]
+    assert any(s.subtask == 3 and s.phase == "manipulate" and s.start <= push.start
+               and s.end >= push.end for s in a1)
+    assert compress(r, "A2")[-3:] == full(3)[-3:]
+
+
+def test_p_c_a2_waits_in_hm_while_a1_works_for_it():
+    r = run_episode(find_task("packing"), find_scenario("P-c"))
+    contributing = [s for s in r.mode_switches
+                    if s.agent == "A2" and s.to is Mode.HM and s.reason == "human-contributing"]
+    assert contributing
+    a1_places_c2 = [s for s in r.segments("A1") if s.subtask == 2 and s.phase == "manipulate"]
+    hm = [s for s in r.segments("A2") if s.mode == "HM" and s.start >= contributing[-1].time]
+    assert hm and hm[0].start <= a1_places_c2[0].start + 0.02
 
 
 def test_hm_segments_are_stops():

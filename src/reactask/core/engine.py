@@ -56,6 +56,7 @@ class RobotState:
     watch: tuple[int, list[tuple[RateEstimator, object, bool]]] | None = None
     hm_last_contrib: float = -_INF
     cut: Cut | None = None
+    waiting: bool = False  # the last decision in AM was a wait
 
 
 @dataclass
@@ -257,6 +258,7 @@ class Engine:
                 switches.append(ModeSwitch(cr.name, t, Mode.HM, reason))
                 return self._hold(cr, rs, reason)
             d = self._progress(k, cr, rs, ctx, t)
+            rs.waiting = d.waiting
             # A robot that holds still (a wait) while a person is in the cell, and whose
             # manipulate features change all the same, is in a collaboration the person takes
             # part in: h_e switches it to HM (paper-notes N6).
@@ -277,7 +279,9 @@ class Engine:
                       else "human-contributing")
             return self._hold(cr, rs, reason)
         switches.append(self._cut_point(k, cr, rs, ctx, t))
-        return self._progress(k, cr, rs, ctx, t)
+        d = self._progress(k, cr, rs, ctx, t)
+        rs.waiting = d.waiting
+        return d
 
     def _contributing(self, cr: CompiledRobot, rs: RobotState, ctx: Ctx, t: float) -> bool:
         """h_e of Eq. (10) for a robot that stands still: do d_k^{i2} or the φ_l of r̄_k^{i2}
@@ -332,8 +336,9 @@ class Engine:
         st = cr.subtasks[i - 1]
         P = ctx.P
         tol = self._tol
-        # f1 = 1(d_k^{i2}) as defined in Sec. IV.B: the geometry only (paper-notes N5).
-        pending = math.dist(P[st.obj], st.target_now(ctx)) > tol.target
+        # f1: S_k^i "has not been completed": 1(d_k^{i2}), or a hold the others still need
+        # (paper-notes N5).
+        pending = self._pending(st, ctx, rs.completed)
         robot_far = math.dist(P[k], st.engage(ctx)) > ENGAGE_HYSTERESIS * tol.engage
         humans_far = True
         for h in self.model.human_idx:
@@ -349,6 +354,10 @@ class Engine:
         if rs.withdraw and i not in rs.grasp:
             o = self.spec.objects[self.model.object_names.index(st.obj_name)]
             rs.grasp[i] = (o.position, tuple(a + b for a, b in zip(o.position, st.offset)))
+        if not f[0]:
+            # f1 = 0: the manipulation is done (by whoever did it), as when manipulate ends in
+            # AM; from now on only the geometry can re-open the subtask (N3).
+            rs.completed.add(i)
         # Rank: when this phase first ran; a phase never run yet comes after all (N11).
         rank = rs.first_entry.get((i, j), _INF)
         rs.j = j
@@ -383,19 +392,32 @@ class Engine:
             if o not in s.seen:
                 prev = False
                 continue
-            last = s.latest_target.get(o)
-            if last is not None and last[1] != st.target_key:
-                mine = rs.activated.get(st.i)
-                # Taken on again after this subtask last ran, or, if it never ran, by a later
-                # subtask of the same robot: the goal was "updated in the future" (Eq. 8).
-                if (last[0] > mine) if mine is not None else (last[2] == k and last[3] > st.i):
-                    prev = False
-                    continue
+            if self._silenced(k, rs, st, ctx):
+                prev = False
+                continue
             pending = self._pending(st, ctx, completed)
             if pending and not prev:
                 return st.i
             prev = pending
         return None
+
+    def _silenced(self, k: int, rs: RobotState, st: CompiledSubtask, ctx: Ctx) -> bool:
+        """Eq. (8)'s second case: the object's goal "has been updated in the future".
+
+        True when a subtask started after this one last ran gave the object another target,
+        or when a later subtask of this robot on the same object has already started or already
+        has its goal met (somebody else did it)."""
+        last = self.state.latest_target.get(st.obj)
+        if last is not None and last[1] != st.target_key:
+            mine = rs.activated.get(st.i)
+            if (last[0] > mine) if mine is not None else (last[2] == k and last[3] > st.i):
+                return True
+        for later in self.model.robots[k].later_same_object[st.i - 1]:
+            if later.target_key != st.target_key and (
+                    later.i in rs.activated
+                    or math.dist(ctx.P[later.obj], later.target_now(ctx)) <= self._tol.target):
+                return True
+        return False
 
     def _set(self, rs: RobotState, j: int, t: float) -> None:
         rs.j = j
@@ -414,9 +436,12 @@ class Engine:
             if rs.between or rs.i != cut.i or rs.j != cut.j:
                 rs.cut = None
             else:
+                # Wait for an earlier cut-point only while that robot is moving to do it: one
+                # held by r̄ may be waiting for this very robot (paper-notes N11).
                 for m, other in enumerate(self.state.robots):
                     oc = other.cut
-                    if m != k and oc is not None and oc.rank < cut.rank and other.mode is Mode.AM:
+                    if (m != k and oc is not None and oc.rank < cut.rank
+                            and other.mode is Mode.AM and not other.waiting):
                         return Decision(cr.name, Mode.AM, rs.i, _PHASES[rs.j], True,
                                         rs.stop, rs.grip, "cut-point-order", False)
         for _ in range(12):
@@ -450,13 +475,18 @@ class Engine:
             j = rs.j
             if j == 1:
                 if rs.withdraw:
-                    obj_at, ee_at = rs.grasp[rs.i]
+                    obj_at = rs.grasp[rs.i][0]
                     if dist(P[st.obj], obj_at) <= tol.target:
                         rs.withdraw = False
                         self._set(rs, 3, t)
                         continue
                     rs.grip = True
-                    return Decision(cr.name, Mode.AM, rs.i, Phase.APPROACH, False, ee_at, True,
+                    # As in manipulate: drive the object back to where it was grasped (the grip
+                    # may have slipped meanwhile), not the hand.
+                    o = P[st.obj]
+                    aim = (x[0] + obj_at[0] - o[0], x[1] + obj_at[1] - o[1],
+                           x[2] + obj_at[2] - o[2])
+                    return Decision(cr.name, Mode.AM, rs.i, Phase.APPROACH, False, aim, True,
                                     "", True)
                 eng = st.engage(ctx)
                 r1 = dist(x, eng) > tol.engage

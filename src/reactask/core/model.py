@@ -183,6 +183,12 @@ class CompiledRobot:
     subtasks: list[CompiledSubtask]
     start: BoolFn | None  # r̄^{03}
     start_deps: frozenset[int] = field(default_factory=frozenset)
+    # per subtask, the later subtasks of this robot on the same object
+    later_same_object: list[list[CompiledSubtask]] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.later_same_object = [[u for u in self.subtasks[n + 1:] if u.obj == st.obj]
+                                  for n, st in enumerate(self.subtasks)]
 
 
 class TaskModel:

@@ -138,7 +138,9 @@ class KinematicWorld:
             st = (self._subtasks[name][d.subtask - 1]
                   if d.subtask is not None and d.subtask >= 1 else None)
             ee = self.ee[name]
-            pushing = (st is not None and st.pattern is Pattern.PUSH
+            # A push or a fix moves the object by contact, in the manipulate phase only (a fix
+            # presses a springy object back down to its target).
+            pushing = (st is not None and st.pattern in (Pattern.PUSH, Pattern.FIX)
                        and d.phase is Phase.MANIPULATE and d.mode is Mode.AM)
             want = d.grip or pushing
             held = self.held[name]
@@ -158,10 +160,13 @@ class KinematicWorld:
             if held is not None:
                 obj, off = held
                 if obj in hand_held:
-                    # The person has it: a robot's grip slips once it is pulled away.
+                    # The person has it: the object slides in a robot's gripper, which lets go
+                    # once it is pulled further than a few tolerances away.
                     o = self.objects[obj]
                     if math.dist([ee[i] + off[i] for i in range(3)], o) > 3 * tol.engage:
                         self.held[name] = None
+                    else:
+                        self.held[name] = (obj, [o[0] - ee[0], o[1] - ee[1], o[2] - ee[2]])
                     continue
                 carried.setdefault(obj, []).append([ee[0] + off[0], ee[1] + off[1],
                                                     ee[2] + off[2]])

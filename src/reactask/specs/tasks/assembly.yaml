@@ -11,6 +11,7 @@
 # phase may end (`until`), which is how the paper prints them (docs/paper-notes.md, N4):
 #   r̄_1^2 = [0 0 1(o_2^1 at target) ∧ 1(A2 home)]    -> S2 leave until A2 finished S1
 #   r̄_1^3 = [0 c(o_2^3) 0]                           -> hold until someone has the bar's right end
+#                                                       (and YR is pushed: see S3 below)
 #   r̄_1^5 = [c(o_2^3) 0 0]                           -> approach until A2 has the bar's right end
 #   r̄_2^0 = [0 0 1(o_1^2 at target) ∧ 1(A1 home)]    -> start once the bar is threaded
 #   r̄_2^1 = [0 0 1(A1 at o_1^3) ∧ 1(o_1^3 at target)]-> S1 leave until A1 holds the bar
@@ -56,7 +57,9 @@ robots:
         pattern: hold
         target: [0.0, 0.0, 0.02]
         label: hold bar
-        manipulate: {until: "c(A2, 3)"}
+        # The paper's r̄_1^3 is c(o_2^3); "and at_target(A2.2)" keeps the hold while A2 redoes
+        # a push that a person undid (A-(c), Fig. 11): A2 is still at the bar's end then.
+        manipulate: {until: "at_target(A2.2) and c(A2, 3)"}
       - {object: YL, handle: push, pattern: push, relative_to: bar, target: [-0.03, 0.0, 0.0],
          label: push YL}
       - object: bar

@@ -1,0 +1,22 @@
+name: A-a
+task: assembly
+paper: Sec. V.B.2 A-(a), Table III
+description: >-
+  The person takes the bar over from A1 while A1 holds it, then lets it go and leaves.
+steps:
+  - when: {agent: A1, subtask: 3, phase: manipulate}
+    actions:
+      - wait: 0.5
+      - enter
+      - move: bar.left
+      - grasp: bar
+      - wait: 2.0
+  - when: {agent: A1, subtask: 3, phase: leave}
+    actions:
+      - wait: 1.5
+      - release
+      - exit
+expect:
+  # Both hold the bar and the hold is still needed: the person has priority, A1 lets go.
+  cut:
+    - {agent: A1, subtask: 3, features: [1, 0, 0, 0], cut_phase: 3}

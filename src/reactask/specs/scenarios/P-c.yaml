@@ -1,0 +1,25 @@
+name: P-c
+task: packing
+paper: Sec. V.B.3 P-(c)-1 and P-(c)-2, Table IV, Fig. 14
+description: >-
+  The person presses the first segment down in A2's place while A1 places the second one, then
+  leaves.
+steps:
+  - when: {agent: A2, subtask: 1, phase: approach}
+    actions:
+      - enter
+      - move: c1.fix
+      - wait: 1.0
+  - when: {agent: A1, subtask: 2, phase: manipulate}
+    actions:
+      - wait: 2.5
+      - exit
+expect:
+  cut:
+    # P-(c)-1: the person presses c1 where A2 would: A1's hold of c1 is done, A1 leaves and
+    # goes on with S2. (Table IV prints [0 1 1 0] for A1: in the paper A1 had already let go and
+    # the person was not at A1's object; here A1 still holds c1 next to the person's hand.)
+    - {agent: A1, subtask: 1, features: [0, 0, 0, 0], cut_phase: 3, next_subtask: 2}
+    # A2, at c1 beside the person, stays in HM while A1 places c2 (h_e); P-(c)-2: the person
+    # leaves, A2 goes on fixing c1 (Table IV: [1 0 1 0] -> 2).
+    - {agent: A2, subtask: 1, features: [1, 0, 1, 0], cut_phase: 2}
