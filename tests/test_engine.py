@@ -159,8 +159,8 @@ def test_noisy_static_hand_does_not_chatter():
     drv = Driver(one_robot())
     drv.tick()
     switches = 0
-    for _ in range(400):  # 4 s of a still hand with 3 mm noise at 100 Hz
-        hand = tuple(np.array([0.5, 0.5, 0.3]) + rng.normal(0, 0.003, 3))
+    for _ in range(600):  # 6 s of a still hand with 6 mm noise at 100 Hz
+        hand = tuple(np.array([0.5, 0.5, 0.3]) + rng.normal(0, 0.006, 3))
         switches += len(drv.tick(H=hand).switches)
     assert switches == 2  # to HM when it appears, back to AM once, then never again
 

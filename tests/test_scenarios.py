@@ -2,6 +2,7 @@
 
 import json
 import math
+from dataclasses import replace
 
 import pytest
 
@@ -218,3 +219,14 @@ def test_every_task_and_scenario_is_deterministic_and_completes(task, scenario):
             if j == 2:
                 assert last.get(s["subtask"]) in (1, 2), (agent, s)
             last[s["subtask"]] = j
+
+
+@pytest.mark.parametrize("name", scenario_names())
+def test_case_with_a_noisy_tracked_hand(name):
+    """5 mm of noise on the hand (a depth camera's): the first reaction is the paper's and
+    the task completes. (Later cut-points may come at other moments: a noisy hand is seen to
+    be still a little later, so the rest of the script meets the robots elsewhere.)"""
+    sc = find_scenario(name)
+    r = run_episode(find_task(sc.task), sc, hand_noise=0.005, seed=3)
+    assert r.success, r.failure
+    assert_expected_cuts(r, replace(sc, expect=replace(sc.expect, cut=sc.expect.cut[:1])))

@@ -111,11 +111,11 @@ class TriggerParams:
     """
 
     speed_on: float = 0.05  # m/s: a human hand faster than this is moving (h_s = 1)
-    speed_off: float = 0.02  # m/s: ... and is still only below this, for `settle` seconds
+    speed_off: float = 0.025  # m/s: ... and is still only below this, for `settle` seconds
     settle: float = 0.4  # s: how long h_s and h_e must stay 0 before a robot returns to AM
     rate_eps: float = 0.01  # m/s: |φ̇| below this is no change (h_e)
-    tau_fast: float = 0.04  # s
-    tau_slow: float = 0.2  # s
+    tau_fast: float = 0.08  # s
+    tau_slow: float = 0.32  # s
     max_pose_age: float = 0.5  # s: an older human pose is unknown, i.e. moving
 
     def __post_init__(self) -> None:
