@@ -119,14 +119,19 @@ def _timed(step: Callable[[Observation], Any], observations: Sequence[Observatio
             gc.enable()
 
 
-def time_engine(spec: TaskSpec, observations: Sequence[Observation], repeats: int) -> list[int]:
-    """Per-step ``Engine.step`` times in ns, a fresh engine per repeat, all repeats pooled."""
+def _time_fresh(make: Callable[[], Callable[[Observation], Any]],
+                observations: Sequence[Observation], repeats: int) -> list[int]:
     times: list[int] = []
     for _ in range(max(1, repeats)):
-        engine = Engine(spec)
+        step = make()
         gc.collect()
-        _timed(engine.step, observations, times)
+        _timed(step, observations, times)
     return times
+
+
+def time_engine(spec: TaskSpec, observations: Sequence[Observation], repeats: int) -> list[int]:
+    """Per-step ``Engine.step`` times in ns, a fresh engine per repeat, all repeats pooled."""
+    return _time_fresh(lambda: Engine(spec).step, observations, repeats)
 
 
 def time_pytrees(spec: TaskSpec, observations: Sequence[Observation], repeats: int
@@ -134,12 +139,7 @@ def time_pytrees(spec: TaskSpec, observations: Sequence[Observation], repeats: i
     """Per-step times in ns of the py_trees baseline, a fresh tree per repeat, pooled."""
     from ..baselines.pytrees_tree import build_tree
 
-    times: list[int] = []
-    for _ in range(max(1, repeats)):
-        planner = build_tree(spec)
-        gc.collect()
-        _timed(planner.step, observations, times)
-    return times
+    return _time_fresh(lambda: build_tree(spec).step, observations, repeats)
 
 
 def _median_us(times_ns: Sequence[int]) -> float:

@@ -18,7 +18,6 @@ The same scenario files run in every world (reactask.worlds).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -212,6 +211,3 @@ def resolve_point(spec: TaskSpec, target: Any, objects: dict[str, list[float]]) 
         return list(s.target)
     raise SpecError("move", f"cannot resolve the point {target!r}")
 
-
-def distance(a, b) -> float:
-    return math.dist(a, b)

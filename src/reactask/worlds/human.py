@@ -2,23 +2,14 @@
 
 from __future__ import annotations
 
-import math
 from typing import Sequence
 
 from ..core.task import HumanSpec, SpecError, TaskSpec
 from ..core.types import Decision
 from ..specs.scenario import Action, Scenario, Trigger, resolve_point
+from .motion import step_toward
 
 DEFAULT_START = (0.0, 0.8, 0.25)
-
-
-def _toward(p: list[float], target: Sequence[float], step: float) -> tuple[list[float], bool]:
-    d = [target[i] - p[i] for i in range(3)]
-    n = math.sqrt(sum(v * v for v in d))
-    if n <= step:
-        return [float(v) for v in target], True
-    s = step / n
-    return [p[i] + d[i] * s for i in range(3)], False
 
 
 class ScriptedHuman:
@@ -115,13 +106,13 @@ class ScriptedHuman:
                 off = self.held[1]
                 if isinstance(act.arg, list) or str(act.arg).endswith(".target"):
                     goal = [goal[i] - off[i] for i in range(3)]
-            self.pos, arrived = _toward(self.pos, goal, speed * dt)
+            self.pos, arrived = step_toward(self.pos, goal, speed * dt)
             return arrived
         if act.kind == "wait":
             return t - self.t_action >= float(act.arg) - 1e-9
         if act.kind == "exit":
             self.held = None
-            self.pos, arrived = _toward(self.pos, self.start, speed * dt)
+            self.pos, arrived = step_toward(self.pos, self.start, speed * dt)
             if arrived:
                 self.inside = False
             return arrived

@@ -21,17 +21,9 @@ from ..core.task import Pattern, TaskSpec
 from ..core.types import Decision, Mode, Observation, Phase, Presence
 from ..specs.scenario import Scenario, check_scenario
 from .human import ScriptedHuman
+from .motion import step_toward
 
 Vec = list[float]
-
-
-def _toward(p: Vec, target: Sequence[float], step: float) -> Vec:
-    d = [target[0] - p[0], target[1] - p[1], target[2] - p[2]]
-    n = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
-    if n <= step or n == 0.0:
-        return [float(target[0]), float(target[1]), float(target[2])]
-    s = step / n
-    return [p[0] + d[0] * s, p[1] + d[1] * s, p[2] + d[2] * s]
 
 
 class KinematicWorld:
@@ -156,7 +148,7 @@ class KinematicWorld:
                                                           o[2] - ee[2]])
             self.grip[name] = d.grip
             if d.target is not None and d.mode is Mode.AM:
-                self.ee[name] = ee = _toward(ee, d.target, r.speed * dt)
+                self.ee[name] = ee = step_toward(ee, d.target, r.speed * dt)[0]
             if held is not None:
                 obj, off = held
                 if obj in hand_held:
