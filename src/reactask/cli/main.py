@@ -168,9 +168,10 @@ def run(
     json_: bool = typer.Option(False, "--json", help="Print the result as JSON."),
     png: Optional[Path] = typer.Option(None, "--png", help="Write the Gantt chart here."),
     max_time: float = typer.Option(240.0, help="Simulated seconds before giving up."),
-    dt: float = typer.Option(0.01, help="Control period [s]."),
+    dt: float = typer.Option(0.01, help="Control period, in seconds."),
     seed: int = typer.Option(0, help="Seed for the world's noise."),
-    hand_noise: float = typer.Option(0.0, help="Std. dev. of the tracked hand's noise [m]."),
+    hand_noise: float = typer.Option(
+        0.0, help="Standard deviation of the tracked hand's noise, in metres."),
 ) -> None:
     """Run a task, alone or with a scripted person, and report its timeline."""
     from ..eval.runner import run_episode
