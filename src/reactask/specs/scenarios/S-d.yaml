@@ -1,8 +1,18 @@
 name: S-d
 task: stacking
 paper: Sec. V.B.1 S-(d), Table II
-description: The person adds a yellow brick O5 just as A1 has placed O2 at its target.
+description: >-
+  The person adds a yellow brick O5 just as A1 has placed O2 at its target (the blue block O4
+  that O5 rests on was added earlier).
 steps:
+  - when: {time: 0.5}
+    actions:
+      - enter
+      - move: [0.30, 0.30, 0.10]
+      - add: O4
+      - move: [0.30, 0.26, 0.02]
+      - release
+      - exit
   - when: {agent: A1, subtask: 2, phase: leave}
     actions:
       - enter

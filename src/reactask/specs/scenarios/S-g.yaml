@@ -1,11 +1,16 @@
 name: S-g
 task: stacking
 paper: Sec. V.B.1 S-(g), Table II
-description: The person holds O5 in place while A1 sets it down at its target.
+description: >-
+  The person adds O4 and O5, then holds O5 in place while A1 sets it down at its target.
 steps:
   - when: {time: 0.5}
     actions:
       - enter
+      - move: [0.30, 0.30, 0.10]
+      - add: O4
+      - move: [0.30, 0.26, 0.02]
+      - release
       - move: [0.12, 0.32, 0.10]
       - add: O5
       - move: [0.12, 0.30, 0.02]
