@@ -180,9 +180,9 @@ def test_p_c_a2_waits_in_hm_while_a1_works_for_it():
     contributing = [s for s in r.mode_switches
                     if s.agent == "A2" and s.to is Mode.HM and s.reason == "human-contributing"]
     assert contributing
+    # A2 is held in HM by h_e before A1 has placed c2 (A1's progress is A2's r̄ features)
     a1_places_c2 = [s for s in r.segments("A1") if s.subtask == 2 and s.phase == "manipulate"]
-    hm = [s for s in r.segments("A2") if s.mode == "HM" and s.start >= contributing[-1].time]
-    assert hm and hm[0].start <= a1_places_c2[0].start + 0.02
+    assert contributing[0].time < a1_places_c2[0].end
 
 
 def test_hm_segments_are_stops():

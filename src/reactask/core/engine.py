@@ -14,7 +14,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .model import FAR_AWAY, CompiledRobot, CompiledSubtask, Ctx, TaskModel
+from .model import ENGAGE_HYSTERESIS, FAR_AWAY, CompiledRobot, CompiledSubtask, Ctx, TaskModel
 from .monitor import environmental_features, monitor_at
 from .task import TaskSpec
 from .trigger import HumanMotion, RateEstimator, contribution_trigger
@@ -22,10 +22,6 @@ from .types import (Decision, Mode, ModeSwitch, Observation, ObservationError, P
                     Presence, Tick)
 
 _PHASES = (None, Phase.APPROACH, Phase.MANIPULATE, Phase.LEAVE)
-# A robot reaches an object within tolerances.engage, and is only taken to have let go of it
-# beyond this many times that: a grasp is never exactly at the grasp point, and a feature that
-# switches at one threshold chatters (paper-notes N7).
-ENGAGE_HYSTERESIS = 2.0
 _INF = math.inf
 
 
@@ -218,7 +214,11 @@ class Engine:
                 moving = hm.unknown(t) or moving
             else:
                 moving = hm.update(P[idx], t) or moving
-        ctx = Ctx(P, Q)
+        E = None
+        if m.uses_contact:
+            E = [None if (rs.between or rs.j != 2) else cr.subtasks[rs.i - 1].engage_key
+                 for rs, cr in zip(s.robots, m.robots)]
+        ctx = Ctx(P, Q, E)
         switches: list[ModeSwitch] = []
         decisions = tuple(self._robot(k, ctx, t, moving, present, bad, switches)
                           for k in range(m.n_robots))
@@ -262,7 +262,7 @@ class Engine:
             # A robot that holds still (a wait) while a person is in the cell, and whose
             # manipulate features change all the same, is in a collaboration the person takes
             # part in: h_e switches it to HM (paper-notes N6).
-            if present and d.waiting and d.subtask:
+            if present and d.waiting and d.subtask and not rs.between:
                 if self._contributing(cr, rs, ctx, t):
                     self._enter_hm(cr, rs, ctx, t)
                     switches.append(ModeSwitch(cr.name, t, Mode.HM, "human-contributing"))
@@ -463,6 +463,9 @@ class Engine:
                     rs.j = 3
                     return Decision(cr.name, Mode.AM, c, Phase.LEAVE, True, home, False)
                 rs.i, rs.between, rs.withdraw = nxt, False, False
+                # The sequence has moved on: what r̄ asked of the subtasks before this one no
+                # longer re-opens them (only their geometry can), N3.
+                rs.completed.update(range(1, nxt))
                 rs.completed.discard(nxt)
                 es = self.state
                 es.activations += 1

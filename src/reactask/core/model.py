@@ -25,16 +25,23 @@ if TYPE_CHECKING:
 
 Vec3 = tuple[float, float, float]
 FAR_AWAY: Vec3 = (1e9, 1e9, 1e9)  # where an absent human is: every distance to it is "far"
+# A robot reaches an object within tolerances.engage, and is only taken to have let go of it
+# beyond this many times that: a grasp is never exactly at the grasp point, the object shifts in
+# the hand, and a feature that switches at one threshold chatters (paper-notes N7). Predicates
+# about another agent's contact (near, far, touched, c) use the "still engaged" threshold.
+ENGAGE_HYSTERESIS = 2.0
 
 
 class Ctx:
-    """Per-tick geometry: positions (and orientations) as Python lists, for cheap access."""
+    """Per-tick geometry: positions (and orientations) as Python lists, for cheap access;
+    ``E[k]`` is the point robot k is engaged with (manipulating), as a point key, or None."""
 
-    __slots__ = ("P", "Q")
+    __slots__ = ("P", "Q", "E")
 
-    def __init__(self, P: list, Q: list | None) -> None:
+    def __init__(self, P: list, Q: list | None, E: list | None = None) -> None:
         self.P = P
         self.Q = Q
+        self.E = E
 
 
 PointFn = Callable[[Ctx], "list[float] | tuple[float, ...]"]
@@ -91,6 +98,16 @@ def _to_fn(t: Tree) -> BoolFn:
         if far:
             return lambda c: d(c) > tol
         return lambda c: d(c) <= tol
+    if kind == "touch":
+        _, d, tol, tol2, q, key, far = t
+
+        def touching(c: Ctx) -> bool:
+            v = d(c)
+            return v <= tol or (v <= tol2 and c.E is not None and c.E[q] == key)
+
+        if far:
+            return lambda c: not touching(c)
+        return touching
     if kind == "not":
         f = _to_fn(t[1])
         return lambda c: not f(c)
@@ -129,6 +146,8 @@ def _literals(t: Tree, negated: bool, out: list) -> None:
     kind = t[0]
     if kind == "leaf":
         out.append((t[1], t[3] != negated))
+    elif kind == "touch":
+        out.append((t[1], t[6] != negated))
     elif kind == "not":
         _literals(t[1], not negated, out)
     elif kind in ("and", "or"):
@@ -156,6 +175,7 @@ class CompiledSubtask:
     deps: frozenset[int]  # entity indices whose poses the features read
     object_points: tuple[PointFn, ...]  # origin and handles, for a human's distance (f3)
     rel: int | None = None  # entity index of the object the target is relative to
+    engage_key: tuple = ()  # identifies the grasp point (object, offset) for contact tests
     target_key: tuple = ()  # what "the same target" means for Eq. (8)'s silencing
 
     def target_now(self, c: Ctx) -> Vec3:
@@ -209,6 +229,7 @@ class TaskModel:
         self.objects = {o.name: o for o in spec.objects}
         self._robot_specs = {r.name: r for r in spec.robots}
         self._SpecError = SpecError
+        self.uses_contact = False  # some r̄ asks whether a robot is engaged with a point
         tol = spec.tolerances
         self.tol = tol
         # Pass 1: geometry of every subtask (needed to resolve references in pass 2).
@@ -220,7 +241,7 @@ class TaskModel:
                 oi = self.index[s.object]
                 tgt_eng = tuple(a + b for a, b in zip(s.target, rotate(o.orientation, off)))
                 self._geom[(r.name, i)] = (_point(oi, off), s.target, tgt_eng,
-                                           s.home or r.home, oi)
+                                           s.home or r.home, oi, (oi, tuple(off)))
         self.robots: list[CompiledRobot] = []
         for k, r in enumerate(spec.robots):
             subs = []
@@ -236,7 +257,7 @@ class TaskModel:
 
     def _compile_subtask(self, k: int, r: "RobotSpec", i: int, s: "SubtaskSpec"
                          ) -> CompiledSubtask:
-        engage, target, tgt_eng, home, oi = self._geom[(r.name, i)]
+        engage, target, tgt_eng, home, oi, key = self._geom[(r.name, i)]
         o = self.objects[s.object]
         off = o.handles[s.handle] if s.handle else (0.0, 0.0, 0.0)
         deps = {k, oi}
@@ -261,7 +282,7 @@ class TaskModel:
             robot=k, i=i, spec=s, obj=oi, obj_name=s.object, offset=off, engage=engage,
             target=target, target_engage=tgt_eng, home=home, grasps=s.pattern.grasps,
             rbar=(fns[0], fns[1], fns[2]), rbar2_literals=tuple(lits), deps=frozenset(deps),
-            object_points=tuple(points), rel=rel,
+            object_points=tuple(points), rel=rel, engage_key=key,
             target_key=(s.relative_to, tuple(round(v, 4) for v in s.target)))
 
     def _compile_term(self, k: int, term, path: str) -> tuple[Tree, set[int]]:
@@ -283,6 +304,8 @@ class TaskModel:
             inner = self._compile(e.item, k, deps, path, text)
             if inner[0] == "leaf":
                 return ("leaf", inner[1], inner[2], not inner[3])
+            if inner[0] == "touch":
+                return inner[:6] + (not inner[6],)
             return ("not", inner)
         if isinstance(e, (E.And, E.Or)):
             kind = "and" if isinstance(e, E.And) else "or"
@@ -303,12 +326,12 @@ class TaskModel:
 
         if name in ("far", "near"):
             need(2)
-            return self._agent_near(args[0], self._resolve_point(args[1], deps), deps,
+            return self._agent_near(args[0], *self._resolve_point(args[1], deps), deps,
                                     far=(name == "far"))
         if name in ("off_target", "at_target"):
             need(1)
             rk, i = self._resolve_subtask(args[0])
-            engage, target, _, _, oi = self._geom[(rk, i)]
+            engage, target, _, _, oi, _ = self._geom[(rk, i)]
             deps.add(oi)
             s = self._robot_specs[rk].subtasks[i - 1]
             if s.relative_to is None:
@@ -327,13 +350,14 @@ class TaskModel:
                     name == "away_from_home")
         if name in ("touched", "untouched"):
             need(1)
-            return self._touched(self._resolve_point(args[0], deps), k, deps,
+            return self._touched(*self._resolve_point(args[0], deps), k, deps,
                                  touched=(name == "touched"))
         if name == "c":
             need(2)
             rk, i = self._resolve_subtask(f"{args[0]}.{args[1]}")
             deps.add(self._geom[(rk, i)][4])
-            return self._touched(self._geom[(rk, i)][0], k, deps, touched=True)
+            g = self._geom[(rk, i)]
+            return self._touched(g[0], g[5], k, deps, touched=True)
         if name == "r":
             need(3)
             if args[2] not in ("1", "2", "3"):
@@ -343,13 +367,23 @@ class TaskModel:
             ref = f"{args[0]}.{args[1]}"
             j = int(args[2])
             if j == 1:
-                return self._agent_near(args[0], self._resolve_point(ref, deps), deps, far=True)
+                return self._agent_near(args[0], *self._resolve_point(ref, deps), deps, far=True)
             return self._call(E.Call("off_target" if j == 2 else "away_from_home", (ref,),
                                      e.column), k, deps)
         raise _RefError(f"unknown predicate {name!r}; known: far, near, off_target, "
                         f"at_target, away_from_home, at_home, touched, untouched, r, c")
 
-    def _agent_near(self, agent: str, point: PointFn, deps: set[int], far: bool) -> Tree:
+    def _contact_leaf(self, a: int, point: PointFn, key: tuple | None, far: bool) -> Tree:
+        d = _dist(_point(a, (0.0, 0.0, 0.0)), point)
+        if a >= self.n_robots:
+            return ("leaf", d, self.tol.contact, far)
+        if key is None:
+            return ("leaf", d, self.tol.engage, far)
+        self.uses_contact = True
+        return ("touch", d, self.tol.engage, ENGAGE_HYSTERESIS * self.tol.engage, a, key, far)
+
+    def _agent_near(self, agent: str, point: PointFn, key: tuple | None, deps: set[int],
+                    far: bool) -> Tree:
         if agent == "human":
             idxs = self.human_idx
             if not idxs:
@@ -361,20 +395,19 @@ class TaskModel:
         leaves = []
         for a in idxs:
             deps.add(a)
-            t = self.tol.engage if a < self.n_robots else self.tol.contact
-            leaves.append(("leaf", _dist(_point(a, (0.0, 0.0, 0.0)), point), t, far))
+            leaves.append(self._contact_leaf(a, point, key, far))
         if len(leaves) == 1:
             return leaves[0]
         return ("and" if far else "or", tuple(leaves))
 
-    def _touched(self, point: PointFn, k: int, deps: set[int], touched: bool) -> Tree:
+    def _touched(self, point: PointFn, key: tuple | None, k: int, deps: set[int],
+                 touched: bool) -> Tree:
         leaves = []
         for a in range(self.n_robots + len(self.human_names)):
             if a == k:
                 continue
             deps.add(a)
-            t = self.tol.engage if a < self.n_robots else self.tol.contact
-            leaves.append(("leaf", _dist(_point(a, (0.0, 0.0, 0.0)), point), t, not touched))
+            leaves.append(self._contact_leaf(a, point, key, not touched))
         if not leaves:
             return ("const", not touched)
         if len(leaves) == 1:
@@ -391,27 +424,30 @@ class TaskModel:
             return parts[0], i
         raise _RefError(f"{ref!r} is not a subtask reference ROBOT.i")
 
-    def _resolve_point(self, ref: str, deps: set[int]) -> PointFn:
+    def _resolve_point(self, ref: str, deps: set[int]) -> tuple[PointFn, tuple | None]:
+        """A point and its key (object, offset), or None for an agent's own point."""
         parts = ref.split(".")
         if len(parts) == 2 and parts[0] in self._robot_specs and parts[1].isdigit():
             rk, i = self._resolve_subtask(ref)
-            deps.add(self._geom[(rk, i)][4])
-            return self._geom[(rk, i)][0]
+            g = self._geom[(rk, i)]
+            deps.add(g[4])
+            return g[0], g[5]
         if parts[0] in self.objects:
             o = self.objects[parts[0]]
             oi = self.index[parts[0]]
             deps.add(oi)
             if len(parts) == 1:
-                return _point(oi, (0.0, 0.0, 0.0))
+                return _point(oi, (0.0, 0.0, 0.0)), (oi, (0.0, 0.0, 0.0))
             if len(parts) == 2 and parts[1] in o.handles:
-                return _point(oi, o.handles[parts[1]])
+                off = o.handles[parts[1]]
+                return _point(oi, off), (oi, tuple(off))
             have = ", ".join(sorted(o.handles)) or "none"
             raise _RefError(f"{ref!r}: object {parts[0]} has no handle {parts[-1]!r} "
                             f"(it has: {have})")
         if len(parts) == 1 and parts[0] in self.index:
             a = self.index[parts[0]]
             deps.add(a)
-            return _point(a, (0.0, 0.0, 0.0))
+            return _point(a, (0.0, 0.0, 0.0)), None
         raise _RefError(f"{ref!r} is not an object, object.handle, ROBOT.i, robot or human")
 
 

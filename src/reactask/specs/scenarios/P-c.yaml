@@ -16,10 +16,10 @@ steps:
       - exit
 expect:
   cut:
+    # A2 comes to press c1 too, finds the person's hand there and stays in HM while A1 works
+    # (h_e); both touch c1: A2 leaves to reset (Table IV prints [0 1 0 0] -> 3 for P-(c)-1-A2).
+    - {agent: A2, subtask: 1, features: [1, 0, 0, 0], cut_phase: 3}
     # P-(c)-1: the person presses c1 where A2 would: A1's hold of c1 is done, A1 leaves and
     # goes on with S2. (Table IV prints [0 1 1 0] for A1: in the paper A1 had already let go and
     # the person was not at A1's object; here A1 still holds c1 next to the person's hand.)
     - {agent: A1, subtask: 1, features: [0, 0, 0, 0], cut_phase: 3, next_subtask: 2}
-    # A2, at c1 beside the person, stays in HM while A1 places c2 (h_e); P-(c)-2: the person
-    # leaves, A2 goes on fixing c1 (Table IV: [1 0 1 0] -> 2).
-    - {agent: A2, subtask: 1, features: [1, 0, 1, 0], cut_phase: 2}

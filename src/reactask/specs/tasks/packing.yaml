@@ -19,14 +19,16 @@ reaction: {matrix: 3}
 workspace:
   table: {center: [0.0, 0.1, -0.02], size: [1.2, 0.8, 0.04]}
   fixtures:
-    box: {position: [0.0, 0.05, 0.03], size: [0.36, 0.10, 0.06], color: brown}
+    box: {position: [0.0, 0.05, 0.03], size: [0.56, 0.10, 0.06], color: brown}
+# Segments lie along x. Each arm takes a segment at one end and presses it at the other: two
+# grippers are never closer than 9 cm (a gripper housing is 5.6 cm across).
 objects:
-  c1: {position: [-0.26, 0.26, 0.01], size: [0.10, 0.02, 0.02], color: red, shape: cable,
-       handles: {fix: [0.03, 0.0, 0.0]}}
-  c2: {position: [-0.02, 0.28, 0.01], size: [0.10, 0.02, 0.02], color: red, shape: cable,
-       handles: {fix1: [-0.03, 0.0, 0.0], fix2: [0.03, 0.0, 0.0]}}
-  c3: {position: [0.22, 0.26, 0.01], size: [0.10, 0.02, 0.02], color: red, shape: cable,
-       handles: {fix: [-0.03, 0.0, 0.0], end: [0.03, 0.0, 0.0]}}
+  c1: {position: [-0.30, 0.26, 0.01], size: [0.16, 0.02, 0.02], color: red, shape: cable,
+       handles: {grip: [-0.045, 0.0, 0.0], fix: [0.045, 0.0, 0.0]}}
+  c2: {position: [0.0, 0.28, 0.01], size: [0.16, 0.02, 0.02], color: red, shape: cable,
+       handles: {grip: [-0.045, 0.0, 0.0], fix1: [0.045, 0.0, 0.0], fix2: [-0.07, 0.0, 0.0]}}
+  c3: {position: [0.30, 0.26, 0.01], size: [0.16, 0.02, 0.02], color: red, shape: cable,
+       handles: {grip: [0.045, 0.0, 0.0], fix: [-0.045, 0.0, 0.0], end: [0.07, 0.0, 0.0]}}
 robots:
   A1:
     base: [-0.40, -0.30, 0.0]
@@ -34,11 +36,13 @@ robots:
     speed: 0.3
     subtasks:
       - object: c1
+        handle: grip
         pattern: pick-and-place
-        target: [-0.11, 0.05, 0.01]
+        target: [-0.17, 0.05, 0.01]
         label: place c1
         manipulate: {until: "c(A2, 1)"}
       - object: c2
+        handle: grip
         pattern: pick-and-place
         target: [0.0, 0.05, 0.01]
         label: place c2
@@ -52,7 +56,7 @@ robots:
       - object: c3
         handle: fix
         pattern: fix
-        target: [0.11, 0.05, 0.01]
+        target: [0.17, 0.05, 0.01]
         label: fix c3
         manipulate: {until: "far(A2, A2.3) and c(A2, 4) and at_target(A2.4)"}
   A2:
@@ -64,7 +68,7 @@ robots:
       - object: c1
         handle: fix
         pattern: fix
-        target: [-0.11, 0.05, 0.01]
+        target: [-0.17, 0.05, 0.01]
         label: fix c1
         manipulate: {until: "far(A1, A1.1) and c(A1, 2) and at_target(A1.2)"}
       - object: c2
@@ -74,13 +78,14 @@ robots:
         label: fix c2
         manipulate: {until: "far(A1, A1.2) and c(A1, 3) and at_target(A1.3)"}
       - object: c3
+        handle: grip
         pattern: pick-and-place
-        target: [0.11, 0.05, 0.01]
+        target: [0.17, 0.05, 0.01]
         label: place c3
         manipulate: {until: "far(A1, A1.3) and c(A1, 4)"}
       - object: c3
         handle: end
         pattern: fix
-        target: [0.11, 0.05, 0.01]
+        target: [0.17, 0.05, 0.01]
         label: fix c3
         manipulate: {until: "at_home(A1.4)"}
