@@ -19,7 +19,7 @@ reaction: {matrix: 3}
 workspace:
   table: {center: [0.0, 0.1, -0.02], size: [1.2, 0.8, 0.04]}
   fixtures:
-    box: {position: [0.0, 0.05, 0.03], size: [0.56, 0.10, 0.06], color: brown}
+    box: {position: [0.0, 0.05, 0.015], size: [0.56, 0.10, 0.03], color: brown}
 # Segments lie along x. Each arm takes a segment at one end and presses it at the other: two
 # grippers are never closer than 9 cm (a gripper housing is 5.6 cm across).
 objects:
