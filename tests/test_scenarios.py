@@ -230,3 +230,36 @@ def test_case_with_a_noisy_tracked_hand(name):
     r = run_episode(find_task(sc.task), sc, hand_noise=0.005, seed=3)
     assert r.success, r.failure
     assert_expected_cuts(r, replace(sc, expect=replace(sc.expect, cut=sc.expect.cut[:1])))
+
+
+def test_contact_counter_counts_episodes_and_hits():
+    from reactask.eval.runner import ContactCounter
+
+    c = ContactCounter(moving_speed=0.05)
+    c.add([("H", "A1", 0.0)], {"A1": True})      # a still hand: a contact, not a hit
+    c.add([("H", "A1", 0.3)], {"A1": True})      # ... that then moves away: still not a hit
+    c.add([], {"A1": True})
+    c.add([("H", "A1", 0.3)], {"A1": False})     # a moving hand meets a stopped robot
+    c.add([], {"A1": False})
+    c.add([("H", "A1", 0.3)], {"A1": True})      # a moving hand meets a moving robot: a hit
+    c.close()
+    assert (c.episodes, c.while_moving) == (3, 1)
+
+
+@pytest.mark.parametrize("name", scenario_names())
+def test_no_robot_touches_a_moving_person(name):
+    sc = find_scenario(name)
+    m = run_episode(find_task(sc.task), sc).metrics
+    assert m["success"] and m["contacts_while_human_moving"] == 0, m
+    assert m["dropped_objects"] == 0 and m["toppled_objects"] == 0 and not m["stuck"]
+    assert m["cycle_time"] > 0 and all(v >= 0 for v in m["idle_time"].values())
+
+
+def test_a_robot_that_can_never_start_is_reported_stuck():
+    from reactask.core import CollabTerm, ObjectSpec, RobotSpec, SubtaskSpec, TaskSpec
+
+    spec = TaskSpec(name="never", robots=(RobotSpec(
+        "A1", home=(0.0, -0.2, 0.3), subtasks=(SubtaskSpec("B", target=(0.2, 0.0, 0.02)),),
+        start=CollabTerm("false", until=True)),), objects=(ObjectSpec("B", (0.0, 0.2, 0.02)),))
+    r = run_episode(spec, max_time=30)
+    assert not r.success and r.metrics["stuck"] and r.metrics["cycle_time"] is None

@@ -164,7 +164,8 @@ def run(
     task: str = typer.Argument(..., help="A shipped task name or a spec file."),
     scenario: Optional[str] = typer.Option(None, "--scenario", "-s",
                                            help="A shipped scenario name or a scenario file."),
-    world: str = typer.Option("kinematic", help="The world to run in (kinematic)."),
+    world: str = typer.Option("kinematic", help="The world to run in: kinematic (default) or "
+                                                "mujoco (physics; needs the sim extra)."),
     json_: bool = typer.Option(False, "--json", help="Print the result as JSON."),
     png: Optional[Path] = typer.Option(None, "--png", help="Write the Gantt chart here."),
     max_time: float = typer.Option(240.0, help="Simulated seconds before giving up."),
@@ -177,21 +178,29 @@ def run(
     from ..eval.runner import run_episode
     from ..specs import find_scenario
 
-    if world != "kinematic":
-        raise UserError(f"unknown world {world!r}; available: kinematic")
+    if world not in ("kinematic", "mujoco"):
+        raise UserError(f"unknown world {world!r}; available: kinematic, mujoco")
     spec = _task(task)
     sc = find_scenario(scenario) if scenario else None
     if sc is not None and sc.task != spec.name:
         raise UserError(f"scenario {sc.name!r} is written for task {sc.task!r}, not "
                         f"{spec.name!r}")
+    world_obj = None
+    if world == "mujoco":
+        try:
+            from ..worlds.mujoco.world import MujocoWorld
+        except ImportError as e:
+            raise UserError(f"the mujoco world needs the sim extra (pip install "
+                            f"'reactask[sim]'): {e}") from None
+        world_obj = MujocoWorld(spec, sc, dt=dt, seed=seed, hand_noise=hand_noise)
     quiet = json_ or not err.is_terminal
     if quiet:
         result = run_episode(spec, sc, dt=dt, max_time=max_time, seed=seed,
-                             hand_noise=hand_noise)
+                             hand_noise=hand_noise, world=world_obj)
     else:
         with err.status("running…") as status:
             result = run_episode(spec, sc, dt=dt, max_time=max_time, seed=seed,
-                                 hand_noise=hand_noise,
+                                 hand_noise=hand_noise, world=world_obj,
                                  progress=lambda t: status.update(f"simulated {t:6.1f} s"))
     data = result.to_json()
     if png is not None:
@@ -204,6 +213,11 @@ def run(
         from ..viz import text_summary
 
         out.print(text_summary(data), highlight=False)
+        m = data["metrics"]
+        out.print("metrics: " + ", ".join(
+            f"{k}={v}" for k, v in m.items() if k != "idle_time")
+            + "; idle " + ", ".join(f"{a} {v:.1f} s" for a, v in m["idle_time"].items()),
+            highlight=False)
         if result.failure:
             out.print(f"[red]{result.failure}[/red]")
         if png is not None:

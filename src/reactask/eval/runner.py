@@ -38,6 +38,7 @@ class RunResult:
     ticks: int
     final_objects: dict[str, Any] = field(default_factory=dict)
     failure: str = ""
+    metrics: dict[str, Any] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -49,6 +50,7 @@ class RunResult:
             "mode_switches": [switch_json(s) for s in self.mode_switches],
             "ticks": self.ticks,
             "failure": self.failure,
+            "metrics": self.metrics,
         }
 
     def segments(self, agent: str) -> list[Segment]:
@@ -117,6 +119,63 @@ def objects_at_targets(spec: TaskSpec, objects: dict[str, Any]) -> list[str]:
     return off
 
 
+STUCK_AFTER = 20.0  # s without any robot changing phase or mode, while not done
+
+
+class ContactCounter:
+    """Episodes of a hand touching a robot, and those that began with both moving: a moving
+    robot touching a moving hand. (A hand-over that ends with both moving apart began with the
+    hand still: it is a contact, not a hit.)"""
+
+    def __init__(self, moving_speed: float) -> None:
+        self.moving_speed = moving_speed
+        self.open: dict[tuple[str, str], bool] = {}  # pair -> moved during the episode
+        self.episodes = 0
+        self.while_moving = 0
+
+    def add(self, contacts: list[tuple[str, str, float]], robot_moving: dict[str, bool]
+            ) -> None:
+        now = {}
+        for human, robot, speed in contacts:
+            key = (human, robot)
+            if key in self.open:
+                now[key] = self.open[key]
+            else:
+                self.episodes += 1
+                now[key] = speed > self.moving_speed and robot_moving.get(robot, True)
+        for key, moved in self.open.items():
+            if key not in now and moved:
+                self.while_moving += 1
+        self.open = now
+
+    def close(self) -> None:
+        self.while_moving += sum(1 for moved in self.open.values() if moved)
+        self.open = {}
+
+
+def episode_metrics(spec: TaskSpec, result: "RunResult", contacts: ContactCounter,
+                    toppled: list[str]) -> dict[str, Any]:
+    """The outcome of a run as measured (issue 3): success, contacts, drops, time, idling."""
+    idle = {r.name: 0.0 for r in spec.robots}
+    last_change = 0.0
+    for s in result.timeline:
+        if s.phase == "wait":
+            idle[s.agent] += s.end - s.start
+        last_change = max(last_change, s.start)
+    dropped = [name for name, p in result.final_objects.items()
+               if p is not None and p[2] < -0.02]  # below the table top: fell off
+    return {
+        "success": result.success,
+        "cycle_time": round(result.sim_time, 3) if result.success else None,
+        "idle_time": {k: round(v, 3) for k, v in idle.items()},
+        "human_robot_contacts": contacts.episodes,
+        "contacts_while_human_moving": contacts.while_moving,
+        "dropped_objects": len(dropped),
+        "toppled_objects": len(toppled),
+        "stuck": (not result.success) and result.sim_time - last_change >= STUCK_AFTER,
+    }
+
+
 def run_episode(spec: TaskSpec, scenario: Scenario | None = None, *, dt: float = 0.01,
                 max_time: float = 240.0, seed: int = 0, world: Any = None,
                 engine: Engine | None = None, hand_noise: float = 0.0,
@@ -128,6 +187,8 @@ def run_episode(spec: TaskSpec, scenario: Scenario | None = None, *, dt: float =
     world = world or KinematicWorld(spec, scenario, dt=dt, seed=seed, hand_noise=hand_noise)
     rec = TimelineRecorder()
     switches: list[ModeSwitch] = []
+    counter = ContactCounter(spec.trigger.speed_on)
+    watch_contacts = hasattr(world, "contacts")
     t = 0.0
     ticks = 0
     done_since: float | None = None
@@ -142,6 +203,9 @@ def run_episode(spec: TaskSpec, scenario: Scenario | None = None, *, dt: float =
         switches.extend(tick.switches)
         if on_tick is not None:
             on_tick(t, tick)
+        if watch_contacts:
+            counter.add(world.contacts(), {d.agent: d.mode is Mode.AM and not d.waiting
+                                           and d.phase is not None for d in tick.decisions})
         all_done = all(d.reason == "done" and d.mode is Mode.AM for d in tick.decisions)
         if all_done and world.script_done and not objects_at_targets(spec,
                                                                      world.object_positions()):
@@ -162,7 +226,11 @@ def run_episode(spec: TaskSpec, scenario: Scenario | None = None, *, dt: float =
                    + (f"objects off target {off}; " if off else "")
                    + (f"robots still busy {busy}; " if busy else "")
                    + ("" if world.script_done else "the scripted person has not finished"))
-    return RunResult(task=spec.name, scenario=scenario.name if scenario else None,
-                     success=success, sim_time=t, timeline=rec.finish(t),
-                     mode_switches=switches, ticks=ticks,
-                     final_objects=world.object_positions(), failure=failure.rstrip("; "))
+    result = RunResult(task=spec.name, scenario=scenario.name if scenario else None,
+                       success=success, sim_time=t, timeline=rec.finish(t),
+                       mode_switches=switches, ticks=ticks,
+                       final_objects=world.object_positions(), failure=failure.rstrip("; "))
+    counter.close()
+    toppled = world.toppled() if hasattr(world, "toppled") else []
+    result.metrics = episode_metrics(spec, result, counter, toppled)
+    return result

@@ -32,6 +32,7 @@ class ScriptedHuman:
         self.t_done = 0.0  # when the previous step finished
         self.t_action = 0.0
         self.log: list[tuple[float, int, str]] = []
+        self.speed = 0.0  # m/s over the last step (ground truth, for the metrics)
 
     @property
     def done(self) -> bool:
@@ -56,6 +57,13 @@ class ScriptedHuman:
 
     def step(self, t: float, dt: float, decisions: Sequence[Decision],
              objects: dict[str, list[float] | None]) -> None:
+        before = list(self.pos)
+        self._step(t, dt, decisions, objects)
+        d = [a - b for a, b in zip(self.pos, before)]
+        self.speed = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) ** 0.5 / dt if dt > 0 else 0.0
+
+    def _step(self, t: float, dt: float, decisions: Sequence[Decision],
+              objects: dict[str, list[float] | None]) -> None:
         if self.k >= len(self.steps):
             return
         step = self.steps[self.k]

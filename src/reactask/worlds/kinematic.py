@@ -24,6 +24,7 @@ from .human import ScriptedHuman
 from .motion import step_toward
 
 Vec = list[float]
+CONTACT_RADIUS = 0.03  # m: a hand this close to an end effector touches it
 
 
 class KinematicWorld:
@@ -73,6 +74,20 @@ class KinematicWorld:
 
     def object_positions(self) -> dict[str, tuple[float, float, float] | None]:
         return {k: (tuple(v) if v is not None else None) for k, v in self.objects.items()}
+
+    def contacts(self) -> list[tuple[str, str, float]]:
+        """(human, robot, hand speed) for every hand within 3 cm of an end effector now."""
+        out = []
+        for h in self.humans:
+            if not h.inside:
+                continue
+            for name, ee in self.ee.items():
+                if math.dist(h.pos, ee) <= CONTACT_RADIUS:
+                    out.append((h.name, name, h.speed))
+        return out
+
+    def toppled(self) -> list[str]:
+        return []  # nothing rotates here
 
     # -- sensing -----------------------------------------------------------------------------
 

@@ -33,6 +33,12 @@ MIN_TRAVEL_Z = 0.10  # m: never cross the table lower than this
 OVER_TOL = 0.015  # m: horizontally this close to the target counts as "over it"
 
 
+def _z_axis(q: Sequence[float]) -> np.ndarray:
+    """The body z axis of a (w, x, y, z) quaternion, in world coordinates."""
+    w, x, y, z = (float(v) for v in q)
+    return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+
+
 def _grasp_yaw(size: Sequence[float]) -> float:
     """Close the fingers across the narrower horizontal side of an object."""
     return math.pi / 2 if size[0] > size[1] else 0.0
@@ -70,6 +76,9 @@ class MujocoWorld:
         for gs in self.hand_geoms.values():
             self.model.geom_contype[gs] = 0
             self.model.geom_conaffinity[gs] = 0
+        self._robot_geoms = {name: [g for g in range(self.model.ngeom)
+                                    if int(self.model.geom_bodyid[g]) in set(r.body_ids.tolist())]
+                             for name, r in self.scene.robots.items()}
         self.reset()
 
     # -- lifecycle -------------------------------------------------------------------------
@@ -111,6 +120,34 @@ class MujocoWorld:
                 out[name] = (float(p[0]), float(p[1]), float(p[2]))
             else:
                 out[name] = None
+        return out
+
+    def contacts(self) -> list[tuple[str, str, float]]:
+        """(human, robot, hand speed) for every hand within 1 cm of a robot's geometry now."""
+        out = []
+        for h in self.humans:
+            if not h.inside:
+                continue
+            for g in self.hand_geoms[h.name]:
+                for name, r in self.scene.robots.items():
+                    if name in {x[1] for x in out if x[0] == h.name}:
+                        continue
+                    if any(mujoco.mj_geomDistance(self.model, self.data, g, rg, 0.01, None)
+                           < 0.01 for rg in self._robot_geoms[name]):
+                        out.append((h.name, name, h.speed))
+        return out
+
+    def toppled(self) -> list[str]:
+        """Objects tilted more than 45° from their initial orientation."""
+        out = []
+        for name in self.scene.objects:
+            if not self._present(name):
+                continue
+            _, q = self.scene.object_pose(self.data, name)
+            z_now = _z_axis(q)
+            z_0 = _z_axis(self.scene.objects[name].orientation)
+            if float(np.dot(z_now, z_0)) < math.cos(math.radians(45.0)):
+                out.append(name)
         return out
 
     # -- sensing -----------------------------------------------------------------------------
