@@ -17,6 +17,10 @@ Gripper
     an 0.085 m stroke), box finger pads with high friction (mu = 1.5, condim 4 for torsional
     friction) and a ``tcp`` site at the centre of the pads. TCP frame: z = approach direction (out
     of the flange), x = the direction the fingers close along. ``flange`` site: the DH tool frame.
+    Measured (tests): a 4 cm cube of 0.05, 0.3 or 0.5 kg squeezed with ~20 N per pad lifts 10 cm
+    by friction alone with < 1 mm slip. Limit seen: with a payload of about 1 kg at the gripper
+    (held by friction *or* by the grasp weld) the ``implicitfast`` integrator the scene uses
+    develops a period-2 rotational chatter of the object and diverges; Euler and implicit do not.
 
 Actuation
     Every joint has a ``position`` actuator (``kp``, ``kv``; force limited to UR5e torques
@@ -81,9 +85,9 @@ TCP_OFFSET = HOUSING_LEN + PAD_DEPTH  # flange to TCP along the approach axis: 0
 GRIPPER_MASS = 0.8
 FINGER_MASS = 0.06
 
-# A ready pose: elbow up, the TCP pointing straight down about 0.27 m in front of the shoulder and
-# 0.3 m above the base (0.13 m to the side, the wrist offset), the fingers closing across the
-# reach direction (wrist_2 = -pi/2). `build_scene` refines it per robot (a few hundred kinematic
+# A ready pose: elbow up, the TCP pointing straight down 0.31 m in front of the base and 0.28 m
+# above it (0.13 m to the side: the wrist offset d4), the fingers closing across the reach
+# direction (wrist_2 = -pi/2). `build_scene` refines it per robot (a few hundred kinematic
 # IK iterations, no physics) so that the TCP sits exactly at the robot's `home`.
 READY_Q = (0.0, -2.0, 2.1, -1.6708, -1.5708, 0.0)
 
@@ -160,13 +164,15 @@ def _gripper(p: str) -> str:
     for side, sgn in (("left", -1.0), ("right", 1.0)):
         # Finger origin: the pad's inner face when open, at the finger root height.
         plate_x = sgn * (2 * px + 0.005)
+        root = _f(sgn * FINGER_TRAVEL, 0, HOUSING_LEN)
+        plate_hz = (PAD_DEPTH + pz) / 2
         fingers.append(f"""
-          <body name="{p}finger_{side}" pos="{_f(sgn * FINGER_TRAVEL, 0, HOUSING_LEN)}" gravcomp="1">
+          <body name="{p}finger_{side}" pos="{root}" gravcomp="1">
             <joint name="{p}finger_{side}" type="slide" axis="{_f(-sgn, 0, 0)}"
                    range="0 {FINGER_TRAVEL:.6g}" armature="{FINGER_ARMATURE:.6g}" damping="2"
                    actuatorgravcomp="true"/>
-            <geom name="{p}finger_{side}_link" type="box" size="0.005 0.012 {(PAD_DEPTH + pz) / 2:.6g}"
-                  pos="{_f(plate_x, 0, (PAD_DEPTH + pz) / 2)}" mass="{FINGER_MASS * 0.7:.6g}"
+            <geom name="{p}finger_{side}_link" type="box" size="0.005 0.012 {plate_hz:.6g}"
+                  pos="{_f(plate_x, 0, plate_hz)}" mass="{FINGER_MASS * 0.7:.6g}"
                   rgba="{_GRIP_RGBA}" contype="{COL_ROBOT}" conaffinity="{ROBOT_CONAFF}"
                   group="1"/>
             <geom name="{p}finger_{side}_pad" type="box" size="{_f(px, py, pz)}"

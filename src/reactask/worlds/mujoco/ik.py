@@ -180,6 +180,11 @@ class ArmIK:
     # -- state -----------------------------------------------------------------------------
 
     @property
+    def configuration(self) -> mink.Configuration:
+        """The mink configuration (full scene model) the IK integrates."""
+        return self._p.cfg
+
+    @property
     def q_cmd(self) -> np.ndarray | None:
         """The commanded joint vector of the last step (None before the first)."""
         return None if self._q_cmd is None else self._q_cmd.copy()

@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Mapping, Sequence
 
 import mujoco
@@ -137,7 +137,6 @@ class SceneModel:
     welds: dict[tuple[str, str], int]  # (robot, object) -> equality id
     ready_key: int
     camera: str = "overview"
-    extras: dict = field(default_factory=dict)
 
     # -- state helpers -------------------------------------------------------------------
 
@@ -202,7 +201,8 @@ class SceneModel:
 
         Weld ``eq_data`` layout: [0:3] anchor in body2 (0 = the object's origin), [3:6] that
         anchor in body1's frame, [6:10] body2's orientation relative to body1, [10] torquescale.
-        Needs up-to-date ``xpos``/``xquat`` (mj_forward or a step). Returns the equality id.
+        Needs up-to-date ``xpos``/``xquat`` (mj_forward or a step). The relative pose is written
+        into ``model.eq_data``, which every ``MjData`` of the model shares. Returns the id.
         """
         eq = self.welds[(robot, obj)]
         b1 = self.robots[robot].gripper_body_id
@@ -281,8 +281,9 @@ def _fixture_xml(name: str, fx: Mapping, targets: list[np.ndarray]) -> str:
             r = 0.5 * min(half[1] if along_x else half[0], 0.02) + 0.005
             for i, s in enumerate((-1, 1)):
                 off = (s * (half[0] - r), 0.0) if along_x else (0.0, s * (half[1] - r))
+                x, y = pos[0] + off[0], pos[1] + off[1]
                 geoms.append(f'<geom name="fixture/{name}/post{i}" type="cylinder" '
-                             f'fromto="{_f(pos[0] + off[0], pos[1] + off[1], 0, pos[0] + off[0], pos[1] + off[1], bottom)}" '
+                             f'fromto="{_f(x, y, 0, x, y, bottom)}" '
                              f'size="{r:.6g}" rgba="{rgba}" {col}/>')
     return "\n    ".join(geoms)
 
@@ -371,19 +372,19 @@ def scene_mjcf(spec: TaskSpec) -> tuple[str, dict]:
   <visual>
     <global offwidth="1280" offheight="960"/>
     <quality shadowsize="4096"/>
-    <headlight ambient="0.35 0.35 0.35" diffuse="0.45 0.45 0.45" specular="0.1 0.1 0.1"/>
+    <headlight ambient="0.3 0.3 0.3" diffuse="0.3 0.3 0.3" specular="0.05 0.05 0.05"/>
   </visual>
   <asset>
     <texture name="floor" type="2d" builtin="checker" width="256" height="256"
              rgb1="0.42 0.44 0.46" rgb2="0.36 0.38 0.40"/>
     <material name="floor" texture="floor" texrepeat="8 8" reflectance="0.05"/>
-    <material name="table" rgba="0.82 0.74 0.62 1"/>
+    <material name="table" rgba="0.78 0.70 0.58 1" specular="0.1"/>
   </asset>
   <worldbody>
     <light name="key" type="directional" pos="0.6 -0.4 2.5" dir="-0.25 0.2 -1" castshadow="true"
-           diffuse="0.6 0.6 0.6"/>
+           diffuse="0.5 0.5 0.5" specular="0.1 0.1 0.1"/>
     <light name="fill" type="directional" pos="-0.8 1.2 2.0" dir="0.3 -0.4 -1" castshadow="false"
-           diffuse="0.3 0.3 0.3"/>
+           diffuse="0.2 0.2 0.2" specular="0 0 0"/>
     <camera name="overview" pos="{_f(*cam_pos)}" xyaxes="{_lookat_xyaxes(cam_pos, cam_target)}"
             fovy="50"/>
     <camera name="front" pos="{_f(*front_pos)}" xyaxes="{_lookat_xyaxes(front_pos, cam_target)}"
