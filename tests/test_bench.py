@@ -32,7 +32,7 @@ def _compress(seq: list) -> list:
 
 @pytest.fixture(scope="module")
 def small_bench() -> dict:
-    return run_bench(repeats=1, scaling=((2, 3),))
+    return run_bench(repeats=1, scaling=((2, 3),), physics=False)
 
 
 def test_run_bench_returns_the_documented_shape(small_bench: dict) -> None:
@@ -140,3 +140,18 @@ def test_pytrees_tree_stops_while_a_human_moves_and_resumes() -> None:
         tick((0.009, 0.5, 0.3))
     assert planner.outputs[0].mode == "AM"
     assert tick((0.009, 0.5, 0.3)) == [("A1", 1, 1)]
+
+
+def test_physics_speed_reports_a_factor_per_task():
+    pytest.importorskip("mujoco")
+    from reactask.eval import bench
+
+    old = bench.PHYSICS_SECONDS
+    bench.PHYSICS_SECONDS = 0.5
+    try:
+        out = bench.physics_speed()
+    finally:
+        bench.PHYSICS_SECONDS = old
+    assert set(out) == {"stacking", "assembly", "packing"}
+    for r in out.values():
+        assert r["sim_s"] > 0.4 and r["wall_s"] > 0 and r["realtime_factor"] > 0

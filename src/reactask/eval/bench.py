@@ -225,11 +225,13 @@ def machine_info() -> dict[str, Any]:
 
 def run_bench(*, repeats: int = 5,
               scaling: Sequence[tuple[int, int]] = DEFAULT_SCALING,
-              progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+              progress: Callable[[str], None] | None = None,
+              physics: bool = True) -> dict[str, Any]:
     """Run the benchmark (see the module docstring); all times are median µs per step.
 
     Returns ``{"machine": {...}, "tasks": {name: {"step_us", "py_trees_us", "ticks"}},
-    "scaling": [{"robots", "subtasks", "step_us"}, ...]}``.
+    "scaling": [{"robots", "subtasks", "step_us"}, ...], "physics": {name: {"sim_s",
+    "wall_s", "realtime_factor"}}}`` (``physics`` only when asked and mujoco is installed).
     """
     say = progress or (lambda msg: None)
     out: dict[str, Any] = {"machine": machine_info(), "tasks": {}, "scaling": []}
@@ -250,6 +252,34 @@ def run_bench(*, repeats: int = 5,
         del observations
         out["scaling"].append({"robots": robots, "subtasks": subtasks, "step_us": us})
         say(f"scaling {robots} robots x {subtasks} subtasks: engine {us:.1f} µs/step")
+    if physics:
+        out["physics"] = physics_speed(say)
+    return out
+
+
+PHYSICS_SECONDS = 15.0  # simulated seconds per task for the real-time factor
+TARGET_REALTIME = 20.0  # issue 3: a closed-loop episode >= 20x faster than real time
+
+
+def physics_speed(say: Callable[[str], None] = lambda msg: None) -> dict[str, Any]:
+    """Real-time factor of a closed-loop MuJoCo episode (engine, IK, physics) per paper task:
+    simulated seconds per wall-clock second over the first ``PHYSICS_SECONDS`` of automatic
+    mode. Empty when the ``sim`` extra is not installed."""
+    try:
+        from ..worlds.mujoco.world import MujocoWorld
+    except ImportError:
+        return {}
+    out: dict[str, Any] = {}
+    for name in PAPER_TASKS:
+        spec = find_task(name)
+        world = MujocoWorld(spec)
+        t0 = time.perf_counter()
+        result = run_episode(spec, world=world, max_time=PHYSICS_SECONDS)
+        wall = time.perf_counter() - t0
+        factor = result.sim_time / wall if wall > 0 else math.inf
+        out[name] = {"sim_s": round(result.sim_time, 2), "wall_s": round(wall, 3),
+                     "realtime_factor": round(factor, 1)}
+        say(f"physics {name}: {factor:.1f}x real time")
     return out
 
 
@@ -284,6 +314,11 @@ def format_bench(result: dict[str, Any]) -> str:
                        if size == TARGET_SCALE_SIZE else "—")
             lines.append(f"{r['robots']:>7d} × {r['subtasks']:<8d} {r['step_us']:>11.1f} "
                          f"{r['step_us'] / r['robots']:>9.2f} {verdict:>17}")
+    if result.get("physics"):
+        lines += ["", f"{'MuJoCo episode':<18} {'× real time':>11} {'≥20×':>5}"]
+        for name, r in result["physics"].items():
+            f = r["realtime_factor"]
+            lines.append(f"{name:<18} {f:>11.1f} {_verdict(f >= TARGET_REALTIME):>5}")
     return "\n".join(lines)
 
 
