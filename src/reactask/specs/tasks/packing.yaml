@@ -19,16 +19,17 @@ reaction: {matrix: 3}
 workspace:
   table: {center: [0.0, 0.1, -0.02], size: [1.2, 0.8, 0.04]}
   fixtures:
-    box: {position: [0.0, 0.05, 0.015], size: [0.56, 0.10, 0.03], color: brown}
-# Segments lie along x. Each arm takes a segment at one end and presses it at the other: two
-# grippers are never closer than 9 cm (a gripper housing is 5.6 cm across).
+    box: {position: [0.0, 0.05, 0.015], size: [0.76, 0.10, 0.03], color: brown}
+# Segments lie along x. Each arm holds or presses a segment far enough from where the other arm
+# is at that moment that the two wrists never meet (at least 12 cm apart along x). A fix point is
+# on top of the segment (2 cm above its axis): the closed fingertips press it down from above.
 objects:
-  c1: {position: [-0.30, 0.26, 0.01], size: [0.16, 0.02, 0.02], color: red, shape: cable,
-       handles: {grip: [-0.045, 0.0, 0.0], fix: [0.045, 0.0, 0.0]}}
-  c2: {position: [0.0, 0.28, 0.01], size: [0.16, 0.02, 0.02], color: red, shape: cable,
-       handles: {grip: [-0.045, 0.0, 0.0], fix1: [0.045, 0.0, 0.0], fix2: [-0.07, 0.0, 0.0]}}
-  c3: {position: [0.30, 0.26, 0.01], size: [0.16, 0.02, 0.02], color: red, shape: cable,
-       handles: {grip: [0.045, 0.0, 0.0], fix: [-0.045, 0.0, 0.0], end: [0.07, 0.0, 0.0]}}
+  c1: {position: [-0.30, 0.26, 0.01], size: [0.24, 0.02, 0.02], color: red, shape: cable,
+       handles: {grip: [-0.08, 0.0, 0.0], fix: [0.08, 0.0, 0.02]}}
+  c2: {position: [0.0, 0.30, 0.01], size: [0.24, 0.02, 0.02], color: red, shape: cable,
+       handles: {grip: [-0.03, 0.0, 0.0], fix1: [0.10, 0.0, 0.02], fix2: [-0.08, 0.0, 0.02]}}
+  c3: {position: [0.30, 0.26, 0.01], size: [0.24, 0.02, 0.02], color: red, shape: cable,
+       handles: {grip: [0.05, 0.0, 0.0], fix: [-0.08, 0.0, 0.02], end: [0.09, 0.0, 0.02]}}
 robots:
   A1:
     base: [-0.40, -0.30, 0.0]
@@ -38,7 +39,7 @@ robots:
       - object: c1
         handle: grip
         pattern: pick-and-place
-        target: [-0.17, 0.05, 0.01]
+        target: [-0.25, 0.05, 0.01]
         label: place c1
         manipulate: {until: "c(A2, 1)"}
       - object: c2
@@ -56,7 +57,7 @@ robots:
       - object: c3
         handle: fix
         pattern: fix
-        target: [0.17, 0.05, 0.01]
+        target: [0.25, 0.05, 0.01]
         label: fix c3
         manipulate: {until: "far(A2, A2.3) and c(A2, 4) and at_target(A2.4)"}
   A2:
@@ -68,7 +69,7 @@ robots:
       - object: c1
         handle: fix
         pattern: fix
-        target: [-0.17, 0.05, 0.01]
+        target: [-0.25, 0.05, 0.01]
         label: fix c1
         manipulate: {until: "far(A1, A1.1) and c(A1, 2) and at_target(A1.2)"}
       - object: c2
@@ -80,12 +81,12 @@ robots:
       - object: c3
         handle: grip
         pattern: pick-and-place
-        target: [0.17, 0.05, 0.01]
+        target: [0.25, 0.05, 0.01]
         label: place c3
         manipulate: {until: "far(A1, A1.3) and c(A1, 4)"}
       - object: c3
         handle: end
         pattern: fix
-        target: [0.17, 0.05, 0.01]
+        target: [0.25, 0.05, 0.01]
         label: fix c3
         manipulate: {until: "at_home(A1.4)"}
