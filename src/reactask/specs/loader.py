@@ -14,7 +14,7 @@ import yaml
 
 from ..core.reaction import MatrixError, CoefficientMatrix, builtin_matrix
 from ..core.task import _vec
-from ..core.task import (CollabTerm, HumanSpec, ObjectSpec, Pattern, RobotSpec, SpecError,
+from ..core.task import (CollabTerm, HumanSpec, ObjectSpec, RobotSpec, SpecError,
                          SubtaskSpec, TaskSpec, Tolerances, TriggerParams)
 
 

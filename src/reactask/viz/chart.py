@@ -14,7 +14,7 @@ Each timeline segment is drawn as a bar on its robot's lane, labelled
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +24,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from .summary import _agent_order, _fmt_num, _fmt_vec, _is_drawn, _switches, _timeline
+from .summary import _agent_order, _fmt_num, _is_drawn, _switches, _timeline
 
 __all__ = ["gantt", "save"]
 

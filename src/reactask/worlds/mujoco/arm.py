@@ -158,8 +158,8 @@ def _joint(p: str, i: int) -> str:
 
 def _gripper(p: str) -> str:
     px, py, pz = PAD_HALF
-    pad_cond = (f'friction="1.5 0.005 0.0001" condim="4" solref="0.01 1" '
-                f'solimp="0.95 0.99 0.001" priority="1"')
+    pad_cond = ('friction="1.5 0.005 0.0001" condim="4" solref="0.01 1" '
+                'solimp="0.95 0.99 0.001" priority="1"')
     fingers = []
     for side, sgn in (("left", -1.0), ("right", 1.0)):
         # Finger origin: the pad's inner face when open, at the finger root height.

@@ -35,7 +35,6 @@ objects 2, robots 4, hands 8.
 
 from __future__ import annotations
 
-import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from typing import Mapping, Sequence

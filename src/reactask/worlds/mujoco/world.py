@@ -22,7 +22,7 @@ import numpy as np
 
 from ...core.model import TaskModel
 from ...core.task import Pattern, TaskSpec
-from ...core.types import Decision, Mode, Observation, Phase, Presence
+from ...core.types import Decision, Mode, Observation, Presence
 from ...specs.scenario import Scenario, check_scenario
 from ..human import ScriptedHuman
 from .ik import ArmIK
