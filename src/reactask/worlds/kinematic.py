@@ -11,16 +11,15 @@ checks the logic, the physics world checks the motion.
 from __future__ import annotations
 
 import math
-from collections import deque
 from typing import Sequence
 
 import numpy as np
 
 from ..core.model import TaskModel
 from ..core.task import Pattern, TaskSpec
-from ..core.types import Decision, Mode, Observation, Phase, Presence
+from ..core.types import Decision, Mode, Observation, Phase
 from ..specs.scenario import Scenario, check_scenario
-from .human import ScriptedHuman
+from .sensing import HandTracker, scripted_humans
 from .motion import step_toward
 
 Vec = list[float]
@@ -60,13 +59,9 @@ class KinematicWorld:
         self.held: dict[str, tuple[str, Vec] | None] = {r.name: None for r in self.spec.robots}
         self.objects: dict[str, Vec | None] = {
             o.name: (list(o.position) if o.present else None) for o in self.spec.objects}
-        self.humans = [ScriptedHuman(self.spec, h, self.scenario
-                                     if (self.scenario and (self.scenario.human or
-                                                            self.spec.humans[0].name) == h.name)
-                                     else None)
-                       for h in self.spec.humans]
-        lag = max(0, int(round(self.hand_latency / self.dt)))
-        self._hand_delay = [deque(maxlen=lag + 1) for _ in self.humans]
+        self.humans = scripted_humans(self.spec, self.scenario)
+        self.tracker = HandTracker(len(self.humans), self.dt, self.rng, noise=self.hand_noise,
+                                   latency=self.hand_latency, dropout=self.hand_dropout)
 
     @property
     def script_done(self) -> bool:
@@ -98,22 +93,7 @@ class KinematicWorld:
         valid = np.ones(n, dtype=bool)
         for k, name in enumerate(m.robot_names):
             pos[k] = self.ee[name]
-        presence = []
-        for h, (idx, human) in enumerate(zip(m.human_idx, self.humans)):
-            buf = self._hand_delay[h]
-            buf.append((human.inside, list(human.pos)))
-            inside, p = buf[0]
-            if not inside:
-                presence.append(Presence.ABSENT)
-                valid[idx] = False
-                continue
-            presence.append(Presence.TRACKED)
-            if self.hand_dropout and self.rng.random() < self.hand_dropout:
-                valid[idx] = False
-                continue
-            if self.hand_noise:
-                p = [v + float(e) for v, e in zip(p, self.rng.normal(0.0, self.hand_noise, 3))]
-            pos[idx] = p
+        presence = self.tracker.sense(self.humans, m.human_idx, pos, valid)
         for idx, name in zip(m.object_idx, m.object_names):
             p = self.objects[name]
             if p is None:
@@ -121,7 +101,7 @@ class KinematicWorld:
             else:
                 pos[idx] = p
         return Observation(time=round(self.time, 9), positions=pos, valid=valid,
-                           humans=tuple(presence))
+                           humans=presence)
 
     # -- acting ------------------------------------------------------------------------------
 

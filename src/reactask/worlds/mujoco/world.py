@@ -14,7 +14,6 @@ jumps), an added object appears in the hand.
 from __future__ import annotations
 
 import math
-from collections import deque
 from typing import Sequence
 
 import mujoco
@@ -22,9 +21,9 @@ import numpy as np
 
 from ...core.model import TaskModel
 from ...core.task import Pattern, TaskSpec
-from ...core.types import Decision, Mode, Observation, Presence
+from ...core.types import Decision, Mode, Observation
 from ...specs.scenario import Scenario, check_scenario
-from ..human import ScriptedHuman
+from ..sensing import HandTracker, scripted_humans
 from .ik import ArmIK
 from .scene import build_scene
 
@@ -92,15 +91,11 @@ class MujocoWorld:
             ik.reset(self.data)
         self.held: dict[str, str | None] = {r: None for r in self.scene.robots}
         self.added: set[str] = set()
-        self.humans = [ScriptedHuman(self.spec, h, self.scenario
-                                     if (self.scenario and (self.scenario.human or
-                                                            self.spec.humans[0].name) == h.name)
-                                     else None)
-                       for h in self.spec.humans]
+        self.humans = scripted_humans(self.spec, self.scenario)
         for h in self.humans:
             self.scene.set_hand(self.data, h.name, h.pos)
-        lag = max(0, int(round(self.hand_latency / self.dt)))
-        self._hand_delay = [deque(maxlen=lag + 1) for _ in self.humans]
+        self.tracker = HandTracker(len(self.humans), self.dt, self.rng, noise=self.hand_noise,
+                                   latency=self.hand_latency, dropout=self.hand_dropout)
         self._hand_held: dict[str, tuple[str, np.ndarray] | None] = {h.name: None
                                                                     for h in self.humans}
         mujoco.mj_forward(self.model, self.data)
@@ -160,22 +155,7 @@ class MujocoWorld:
         valid = np.ones(n, dtype=bool)
         for k, name in enumerate(m.robot_names):
             pos[k] = self.scene.tcp_pose(self.data, name)[0]
-        presence = []
-        for h, (idx, human) in enumerate(zip(m.human_idx, self.humans)):
-            buf = self._hand_delay[h]
-            buf.append((human.inside, list(human.pos)))
-            inside, p = buf[0]
-            if not inside:
-                presence.append(Presence.ABSENT)
-                valid[idx] = False
-                continue
-            presence.append(Presence.TRACKED)
-            if self.hand_dropout and self.rng.random() < self.hand_dropout:
-                valid[idx] = False
-                continue
-            if self.hand_noise:
-                p = [v + float(e) for v, e in zip(p, self.rng.normal(0.0, self.hand_noise, 3))]
-            pos[idx] = p
+        presence = self.tracker.sense(self.humans, m.human_idx, pos, valid)
         for idx, name in zip(m.object_idx, m.object_names):
             if not self._present(name):
                 valid[idx] = False
@@ -184,7 +164,7 @@ class MujocoWorld:
             pos[idx] = p
             quat[idx] = q
         return Observation(time=round(self.time, 9), positions=pos, valid=valid,
-                           orientations=quat, humans=tuple(presence))
+                           orientations=quat, humans=presence)
 
     # -- acting ------------------------------------------------------------------------------
 

@@ -1,0 +1,53 @@
+"""How a world's tracker sees the scripted people: presence, latency, dropout and noise."""
+
+from __future__ import annotations
+
+from collections import deque
+from typing import Sequence
+
+import numpy as np
+
+from ..core.task import TaskSpec
+from ..core.types import Presence
+from ..specs.scenario import Scenario
+from .human import ScriptedHuman
+
+
+def scripted_humans(spec: TaskSpec, scenario: Scenario | None) -> list[ScriptedHuman]:
+    """One scripted person per human of the task; the scenario drives its ``human`` (the
+    task's first human by default), the others stay outside."""
+    who = (scenario.human or spec.humans[0].name) if scenario else None
+    return [ScriptedHuman(spec, h, scenario if h.name == who else None) for h in spec.humans]
+
+
+class HandTracker:
+    """A tracked-hand sensor: the pose ``latency`` seconds old, lost with probability
+    ``dropout`` per tick, with Gaussian ``noise`` (m, per axis); a person outside is ABSENT."""
+
+    def __init__(self, n_humans: int, dt: float, rng: np.random.Generator, *,
+                 noise: float = 0.0, latency: float = 0.0, dropout: float = 0.0) -> None:
+        lag = max(0, int(round(latency / dt)))
+        self._delay = [deque(maxlen=lag + 1) for _ in range(n_humans)]
+        self.rng = rng
+        self.noise = noise
+        self.dropout = dropout
+
+    def sense(self, humans: Sequence[ScriptedHuman], rows: Sequence[int], pos: np.ndarray,
+              valid: np.ndarray) -> tuple[Presence, ...]:
+        """Write each hand into ``pos``/``valid`` at its row; return the presences."""
+        presence = []
+        for buf, idx, human in zip(self._delay, rows, humans):
+            buf.append((human.inside, list(human.pos)))
+            inside, p = buf[0]
+            if not inside:
+                presence.append(Presence.ABSENT)
+                valid[idx] = False
+                continue
+            presence.append(Presence.TRACKED)
+            if self.dropout and self.rng.random() < self.dropout:
+                valid[idx] = False
+                continue
+            if self.noise:
+                p = [v + float(e) for v, e in zip(p, self.rng.normal(0.0, self.noise, 3))]
+            pos[idx] = p
+        return tuple(presence)
