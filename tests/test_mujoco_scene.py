@@ -133,7 +133,8 @@ def test_objects_are_free_bodies_at_their_spec_pose(scenes, task):
         oi = sm.objects[o.name]
         assert m.jnt_type[oi.joint_id] == mujoco.mjtJoint.mjJNT_FREE
         assert m.jnt_bodyid[oi.joint_id] == oi.body_id
-        assert np.allclose(m.geom_size[oi.geom_id], np.asarray(o.size) / 2)
+        if o.shape != "arch":  # an arch's first geom is its roof
+            assert np.allclose(m.geom_size[oi.geom_id], np.asarray(o.size) / 2)
         assert 0.05 <= m.body_mass[oi.body_id] <= 0.3
         p, q = sm.object_pose(d, o.name)
         if o.present:
@@ -326,18 +327,21 @@ def test_a_heavy_cube_lifts_by_friction_alone():
 
 
 def test_grasp_weld_carries_an_object(scenes):
-    sm = scenes["assembly"]
+    """The grasp assist as the world uses it: switched on with the object between the fingers."""
+    sm = scenes["stacking"]
     m = sm.model
     d = sm.make_data()
-    ik = ArmIK(m, sm, "A2")
+    ik = ArmIK(m, sm, "A1")
     ik.set_ready(d)
-    sm.attach(d, "A2", "YR")  # far from the gripper: held at the current relative pose
+    tcp = sm.tcp_pose(d, "A1")[0]
+    sm.place_object(d, "O1", tcp)
     mujoco.mj_forward(m, d)
-    rel0 = sm.object_pose(d, "YR")[0] - sm.tcp_pose(d, "A2")[0]
-    _drive(sm, d, {"A2": ik}, {"A2": np.array([0.2, 0.0, 0.35])}, T=1.5)
-    rel1 = sm.object_pose(d, "YR")[0] - sm.tcp_pose(d, "A2")[0]
-    assert np.linalg.norm(rel1 - rel0) < 0.01
-    sm.detach(d, "A2")
+    sm.attach(d, "A1", "O1")
+    rel0 = sm.object_pose(d, "O1")[0] - sm.tcp_pose(d, "A1")[0]
+    _drive(sm, d, {"A1": ik}, {"A1": tcp + np.array([0.10, 0.10, 0.05])}, T=1.5)
+    rel1 = sm.object_pose(d, "O1")[0] - sm.tcp_pose(d, "A1")[0]
+    assert np.linalg.norm(rel1 - rel0) < 0.005
+    sm.detach(d, "A1")
     assert not d.eq_active.any()
 
 

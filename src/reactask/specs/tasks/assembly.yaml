@@ -1,10 +1,12 @@
 # Dual-arm assembly (Sec. V.A.2, Fig. 4): n = 3, left arm A1, right arm A2, the human H.
-# Two yellow blocks go on the table so that their purple patterns face each other; a green bar is
-# threaded through them; the blocks are pushed tight against each other along the bar; then both
-# arms carry the bar, with the blocks on it, to a frame.
+# Two yellow blocks go on the table so that their purple patterns face each other, threaded on a
+# green bar; the blocks are pushed tight against each other along the bar; then both arms carry
+# the bar, with the blocks on it, to a frame. The blocks are arches (a tunnel along x, open at the
+# bottom), so "threading" is done the way a real cell can: the bar is laid down first and each
+# block is set down over it; lifting the bar lifts the blocks.
 #
-#   A1: S1 pick-and-place YL, S2 pick-and-place bar (thread it), S3 hold bar, S4 push YL,
-#       S5 pick-and-place bar (with A2)
+#   A1: S1 pick-and-place bar (lay it down), S2 pick-and-place YL over it, S3 hold bar,
+#       S4 push YL, S5 pick-and-place bar (with A2)
 #   A2: S1 pick-and-place YR, S2 push YR, S3 pick-and-place bar (with A1)
 #
 # The collaboration vectors are those of Sec. V.A.2, written as the condition under which the
@@ -30,12 +32,12 @@ workspace:
   fixtures:
     frame: {position: [0.0, 0.30, 0.14], size: [0.50, 0.04, 0.02], color: gray}
 objects:
-  YL: {position: [-0.30, 0.18, 0.02], size: [0.04, 0.06, 0.04], color: yellow,
-       handles: {push: [-0.03, 0.0, 0.0]}}
-  YR: {position: [0.30, 0.18, 0.02], size: [0.04, 0.06, 0.04], color: yellow,
-       handles: {push: [0.03, 0.0, 0.0]}}
+  YL: {position: [-0.30, 0.18, 0.02], size: [0.04, 0.06, 0.04], color: yellow, shape: arch,
+       handles: {push: [-0.03, 0.0, 0.015]}}
+  YR: {position: [0.30, 0.18, 0.02], size: [0.04, 0.06, 0.04], color: yellow, shape: arch,
+       handles: {push: [0.03, 0.0, 0.015]}}
   bar:
-    position: [0.0, 0.26, 0.01]
+    position: [0.0, 0.16, 0.01]
     size: [0.44, 0.02, 0.02]
     color: green
     handles: {hold: [-0.20, 0.0, 0.0], left: [-0.16, 0.0, 0.0], right: [0.19, 0.0, 0.0]}
@@ -45,17 +47,20 @@ robots:
     home: [-0.25, -0.12, 0.30]
     speed: 0.3
     subtasks:
-      - {object: YL, pattern: pick-and-place, target: [-0.10, 0.0, 0.02], label: place YL}
       - object: bar
         handle: left
         pattern: pick-and-place
-        target: [0.0, 0.0, 0.02]
-        label: thread bar
+        target: [0.0, 0.0, 0.01]
+        label: lay bar
+      - object: YL
+        pattern: pick-and-place
+        target: [-0.10, 0.0, 0.02]
+        label: place YL on the bar
         leave: {until: "at_target(A2.1) and at_home(A2.1)"}
       - object: bar
         handle: hold
         pattern: hold
-        target: [0.0, 0.0, 0.02]
+        target: [0.0, 0.0, 0.01]
         label: hold bar
         # The paper's r̄_1^3 is c(o_2^3); "and at_target(A2.2)" keeps the hold while A2 redoes
         # a push that a person undid (A-(c), Fig. 11): A2 is still at the bar's end then.

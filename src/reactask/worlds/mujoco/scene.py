@@ -292,11 +292,27 @@ def _object_xml(o: ObjectSpec, pos: Sequence[float], quat: Sequence[float]) -> s
     mass = object_mass(o.size)
     col = (f'contype="{A.COL_OBJECT}" '
            f'conaffinity="{A.COL_STATIC | A.COL_OBJECT | A.COL_ROBOT | A.COL_HUMAN}"')
+    rgba = _f(*color_rgba(o.color))
+    common = f'rgba="{rgba}" friction="1.0 0.005 0.0001" condim="4" {col}'
+    if o.shape == "arch":
+        # A block with a tunnel along x, open at the bottom: it straddles a bar lying on the
+        # table, slides along it, and is lifted with it (the bar's top meets the roof).
+        hx, hy, hz = half
+        t = min(0.006, hy / 3, hz / 3)
+        geoms = (
+            f'      <geom name="obj/{o.name}/geom" type="box" size="{_f(hx, hy, t)}" '
+            f'pos="{_f(0, 0, hz - t)}" mass="{mass / 2:.6g}" {common}/>\n'
+            f'      <geom name="obj/{o.name}/wall1" type="box" size="{_f(hx, t, hz - t)}" '
+            f'pos="{_f(0, hy - t, -t)}" mass="{mass / 4:.6g}" {common}/>\n'
+            f'      <geom name="obj/{o.name}/wall2" type="box" size="{_f(hx, t, hz - t)}" '
+            f'pos="{_f(0, -(hy - t), -t)}" mass="{mass / 4:.6g}" {common}/>\n')
+    else:
+        geoms = (f'      <geom name="obj/{o.name}/geom" type="box" size="{_f(*half)}" '
+                 f'mass="{mass:.6g}" {common}/>\n')
     return (f'<body name="obj/{o.name}" pos="{_f(*pos)}" quat="{_f(*quat)}">\n'
             f'      <freejoint name="obj/{o.name}/free"/>\n'
-            f'      <geom name="obj/{o.name}/geom" type="box" size="{_f(*half)}" mass="{mass:.6g}" '
-            f'rgba="{_f(*color_rgba(o.color))}" friction="1.0 0.005 0.0001" condim="4" {col}/>\n'
-            f'    </body>')
+            + geoms +
+            '    </body>')
 
 
 def _human_xml(name: str, start: Sequence[float]) -> str:
