@@ -11,11 +11,12 @@
 #
 # The collaboration vectors are those of Sec. V.A.2, written as the condition under which the
 # phase may end (`until`), which is how the paper prints them (docs/paper-notes.md, N4):
+#   (A1's S1/S2 are the paper's S2/S1 here: docs/paper-notes.md N13)
 #   r̄_1^2 = [0 0 1(o_2^1 at target) ∧ 1(A2 home)]    -> S2 leave until A2 finished S1
 #   r̄_1^3 = [0 c(o_2^3) 0]                           -> hold until someone has the bar's right end
 #                                                       (and YR is pushed: see S3 below)
 #   r̄_1^5 = [c(o_2^3) 0 0]                           -> approach until A2 has the bar's right end
-#   r̄_2^0 = [0 0 1(o_1^2 at target) ∧ 1(A1 home)]    -> start once the bar is threaded
+#   r̄_2^0 = [0 0 1(o_1^2 at target) ∧ 1(A1 home)]    -> start once A1's block is on the bar
 #   r̄_2^1 = [0 0 1(A1 at o_1^3) ∧ 1(o_1^3 at target)]-> S1 leave until A1 holds the bar
 #   r̄_2^3 = [c(o_1^5) 0 0]                           -> approach until A1 has the bar's left end
 # The pushed blocks' targets are given in the bar's frame, so they stay met when the bar moves.
