@@ -34,9 +34,9 @@ workspace:
     frame: {position: [0.0, 0.30, 0.14], size: [0.50, 0.04, 0.02], color: gray}
 objects:
   YL: {position: [-0.30, 0.18, 0.02], size: [0.04, 0.06, 0.04], color: yellow, shape: arch,
-       handles: {push: [-0.03, 0.0, 0.015]}}
+       handles: {push: [-0.045, 0.0, 0.015]}}
   YR: {position: [0.30, 0.18, 0.02], size: [0.04, 0.06, 0.04], color: yellow, shape: arch,
-       handles: {push: [0.03, 0.0, 0.015]}}
+       handles: {push: [0.045, 0.0, 0.015]}}
   bar:
     position: [0.0, 0.16, 0.01]
     size: [0.44, 0.02, 0.02]
@@ -66,7 +66,7 @@ robots:
         # The paper's r̄_1^3 is c(o_2^3); "and at_target(A2.2)" keeps the hold while A2 redoes
         # a push that a person undid (A-(c), Fig. 11): A2 is still at the bar's end then.
         manipulate: {until: "at_target(A2.2) and c(A2, 3)"}
-      - {object: YL, handle: push, pattern: push, relative_to: bar, target: [-0.03, 0.0, 0.0],
+      - {object: YL, handle: push, pattern: push, relative_to: bar, target: [-0.03, 0.0, 0.01],
          label: push YL}
       - object: bar
         handle: left
@@ -85,7 +85,7 @@ robots:
         target: [0.10, 0.0, 0.02]
         label: place YR
         leave: {until: "near(A1, A1.3) and at_target(A1.3)"}
-      - {object: YR, handle: push, pattern: push, relative_to: bar, target: [0.03, 0.0, 0.0],
+      - {object: YR, handle: push, pattern: push, relative_to: bar, target: [0.03, 0.0, 0.01],
          label: push YR}
       - object: bar
         handle: right

@@ -21,7 +21,7 @@ import numpy as np
 
 from ...core.model import TaskModel
 from ...core.task import Pattern, TaskSpec
-from ...core.types import Decision, Mode, Observation
+from ...core.types import Decision, Mode, Observation, Phase
 from ...specs.scenario import Scenario, check_scenario
 from ..sensing import HandTracker, scripted_humans
 from .ik import ArmIK
@@ -215,7 +215,12 @@ class MujocoWorld:
         tcp = self.scene.tcp_pose(self.data, name)[0]
         yaw = _grasp_yaw(self._objspec[st.object].size) if st is not None else 0.0
         if d.target is not None:
-            aim = tcp if d.mode is Mode.HM else self._aim(tcp, d.target)
+            sliding = (st is not None and d.phase is Phase.MANIPULATE
+                       and st.pattern in (Pattern.PUSH, Pattern.FIX))
+            # A push or a press moves along the table in contact: no going over things.
+            aim = (tcp if d.mode is Mode.HM
+                   else np.asarray(d.target, dtype=float) if sliding
+                   else self._aim(tcp, d.target))
             self.data.ctrl[self.scene.robots[name].actuator_ids] = \
                 self.iks[name].solve(self.data, aim, dt=self.dt, yaw=yaw)
         contact_pattern = st is not None and st.pattern in (Pattern.PUSH, Pattern.FIX)
