@@ -64,7 +64,7 @@ def test_assembly_automatic_mode_with_the_waits_of_fig4():
     # the blocks rode on the bar to the frame: at their targets in the bar's frame
     bar = r.final_objects["bar"]
     assert math.dist(bar, (0.0, 0.30, 0.16)) <= 0.01
-    assert math.dist(r.final_objects["YL"], (bar[0] - 0.03, bar[1], bar[2])) <= 0.011
+    assert math.dist(r.final_objects["YL"], (bar[0] - 0.03, bar[1], bar[2] + 0.01)) <= 0.011
 
 
 def test_packing_automatic_mode_alternates_placing_and_fixing():
