@@ -427,7 +427,10 @@ def scene_mjcf(spec: TaskSpec) -> tuple[str, dict]:
     sections = {tag: root.find(tag) for tag in ("worldbody", "actuator", "contact", "sensor")}
     arms = {}
     for r in spec.robots:
-        base = tuple(float(v) for v in (r.base if r.base is not None else (0.0, -0.3, 0.0)))
+        # No base given: mount the arm 18 cm behind its home, so that each robot of a user's
+        # spec gets its own place (and its home is comfortably in reach).
+        default = (r.home[0], r.home[1] - 0.18, 0.0)
+        base = tuple(float(v) for v in (r.base if r.base is not None else default))
         yaw = A.base_yaw_facing((0.0, 1.0))
         prefix = f"{r.name}/"
         arm_root = ET.fromstring(A.arm_mjcf(prefix, base, yaw))
