@@ -36,3 +36,28 @@ def test_stacking_case_in_physics(name):
     want = sc.expect.cut[-1]
     assert any(s.features == tuple(want["features"]) and s.cut_phase == want["cut_phase"]
                for s in back), [(s.features, s.cut_phase) for s in back]
+
+
+def test_a_users_spec_without_arm_bases_runs_in_physics(tmp_path):
+    from reactask.specs import load_task
+
+    p = tmp_path / "handover.yaml"
+    p.write_text("""
+name: handover
+objects:
+  part: {position: [-0.3, 0.2, 0.02]}
+robots:
+  A1:
+    home: [-0.25, -0.12, 0.3]
+    subtasks:
+      - {object: part, target: [0.0, 0.1, 0.02]}
+  A2:
+    home: [0.25, -0.12, 0.3]
+    start: {until: "at_target(A1.1) and at_home(A1.1)"}
+    subtasks:
+      - {object: part, target: [0.3, 0.2, 0.02]}
+""")
+    spec = load_task(p)
+    r = run_episode(spec, world=MujocoWorld(spec), max_time=40)
+    assert r.success, r.failure
+    assert math.dist(r.final_objects["part"], (0.3, 0.2, 0.02)) <= 0.01
