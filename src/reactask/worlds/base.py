@@ -32,3 +32,7 @@ class World(Protocol):
     def script_done(self) -> bool:
         """Whether the scripted people (if any) have finished everything they were to do."""
         ...
+
+    # Optional, for the run metrics (:func:`reactask.eval.runner.episode_metrics`):
+    #   contacts() -> [(human, robot, hand speed)] for the hands touching a robot now;
+    #   toppled() -> names of the objects that have tipped over.
