@@ -18,30 +18,22 @@ import numpy as np
 from ..core.model import TaskModel
 from ..core.task import Pattern, TaskSpec
 from ..core.types import Decision, Mode, Observation, Phase
-from ..specs.scenario import Scenario, check_scenario
-from .sensing import HandTracker, scripted_humans
+from ..specs.scenario import Scenario
+from .sensing import PeopleWorld
 from .motion import step_toward
 
 Vec = list[float]
 CONTACT_RADIUS = 0.03  # m: a hand this close to an end effector touches it
 
 
-class KinematicWorld:
+class KinematicWorld(PeopleWorld):
     """See the module docstring. ``hand_noise`` (m, Gaussian per axis), ``hand_latency`` (s)
     and ``hand_dropout`` (probability per tick) shape what the engine sees of the hand."""
 
     def __init__(self, spec: TaskSpec, scenario: Scenario | None = None, *, dt: float = 0.01,
                  seed: int = 0, hand_noise: float = 0.0, hand_latency: float = 0.0,
                  hand_dropout: float = 0.0) -> None:
-        if scenario is not None:
-            check_scenario(scenario, spec)
-        self.spec = spec
-        self.scenario = scenario
-        self.dt = float(dt)
-        self.seed = seed
-        self.hand_noise = hand_noise
-        self.hand_latency = hand_latency
-        self.hand_dropout = hand_dropout
+        self._setup(spec, scenario, dt, seed, hand_noise, hand_latency, hand_dropout)
         self.model = TaskModel(spec)
         self._subtasks = {r.name: r.subtasks for r in spec.robots}
         self._objspec = {o.name: o for o in spec.objects}
@@ -53,19 +45,12 @@ class KinematicWorld:
 
     def reset(self) -> None:
         self.time = 0.0
-        self.rng = np.random.default_rng(self.seed)
         self.ee: dict[str, Vec] = {r.name: list(r.home) for r in self.spec.robots}
         self.grip = {r.name: False for r in self.spec.robots}
         self.held: dict[str, tuple[str, Vec] | None] = {r.name: None for r in self.spec.robots}
         self.objects: dict[str, Vec | None] = {
             o.name: (list(o.position) if o.present else None) for o in self.spec.objects}
-        self.humans = scripted_humans(self.spec, self.scenario)
-        self.tracker = HandTracker(len(self.humans), self.dt, self.rng, noise=self.hand_noise,
-                                   latency=self.hand_latency, dropout=self.hand_dropout)
-
-    @property
-    def script_done(self) -> bool:
-        return all(h.done for h in self.humans)
+        self._reset_people()
 
     def object_positions(self) -> dict[str, tuple[float, float, float] | None]:
         return {k: (tuple(v) if v is not None else None) for k, v in self.objects.items()}

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..core.task import TaskSpec
 from ..core.types import Presence
-from ..specs.scenario import Scenario
+from ..specs.scenario import Scenario, check_scenario
 from .human import ScriptedHuman
 
 
@@ -51,3 +51,31 @@ class HandTracker:
                 p = [v + float(e) for v, e in zip(p, self.rng.normal(0.0, self.noise, 3))]
             pos[idx] = p
         return tuple(presence)
+
+
+class PeopleWorld:
+    """What every world with scripted people shares: its parameters, the people, the tracker."""
+
+    def _setup(self, spec: TaskSpec, scenario: Scenario | None, dt: float, seed: int,
+               hand_noise: float, hand_latency: float, hand_dropout: float) -> None:
+        if scenario is not None:
+            check_scenario(scenario, spec)
+        self.spec = spec
+        self.scenario = scenario
+        self.dt = float(dt)
+        self.seed = seed
+        self.hand_noise = hand_noise
+        self.hand_latency = hand_latency
+        self.hand_dropout = hand_dropout
+
+    def _reset_people(self) -> None:
+        """A fresh random generator, the people at their start, an empty tracker."""
+        self.rng = np.random.default_rng(self.seed)
+        self.humans = scripted_humans(self.spec, self.scenario)
+        self.tracker = HandTracker(len(self.humans), self.dt, self.rng, noise=self.hand_noise,
+                                   latency=self.hand_latency, dropout=self.hand_dropout)
+
+    @property
+    def script_done(self) -> bool:
+        """Whether the scripted people have finished everything they were to do."""
+        return all(h.done for h in self.humans)

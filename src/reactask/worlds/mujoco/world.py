@@ -22,8 +22,8 @@ import numpy as np
 from ...core.model import TaskModel
 from ...core.task import Pattern, TaskSpec
 from ...core.types import Decision, Mode, Observation, Phase
-from ...specs.scenario import Scenario, check_scenario
-from ..sensing import HandTracker, scripted_humans
+from ...specs.scenario import Scenario
+from ..sensing import PeopleWorld
 from .ik import ArmIK
 from .scene import build_scene
 
@@ -43,21 +43,13 @@ def _grasp_yaw(size: Sequence[float]) -> float:
     return math.pi / 2 if size[0] > size[1] else 0.0
 
 
-class MujocoWorld:
+class MujocoWorld(PeopleWorld):
     """A :class:`~reactask.worlds.base.World` in MuJoCo (see the module docstring)."""
 
     def __init__(self, spec: TaskSpec, scenario: Scenario | None = None, *, dt: float = 0.01,
                  seed: int = 0, hand_noise: float = 0.0, hand_latency: float = 0.0,
                  hand_dropout: float = 0.0) -> None:
-        if scenario is not None:
-            check_scenario(scenario, spec)
-        self.spec = spec
-        self.scenario = scenario
-        self.dt = float(dt)
-        self.seed = seed
-        self.hand_noise = hand_noise
-        self.hand_latency = hand_latency
-        self.hand_dropout = hand_dropout
+        self._setup(spec, scenario, dt, seed, hand_noise, hand_latency, hand_dropout)
         self.scene = build_scene(spec)
         self.model = self.scene.model
         self.data = self.scene.make_data()
@@ -75,8 +67,7 @@ class MujocoWorld:
         for gs in self.hand_geoms.values():
             self.model.geom_contype[gs] = 0
             self.model.geom_conaffinity[gs] = 0
-        self._robot_geoms = {name: [g for g in range(self.model.ngeom)
-                                    if int(self.model.geom_bodyid[g]) in set(r.body_ids.tolist())]
+        self._robot_geoms = {name: np.flatnonzero(np.isin(self.model.geom_bodyid, r.body_ids))
                              for name, r in self.scene.robots.items()}
         self.reset()
 
@@ -84,25 +75,18 @@ class MujocoWorld:
 
     def reset(self) -> None:
         self.time = 0.0
-        self.rng = np.random.default_rng(self.seed)
         self.scene.reset(self.data)
         self.scene.set_ready(self.data)
         for ik in self.iks.values():
             ik.reset(self.data)
         self.held: dict[str, str | None] = {r: None for r in self.scene.robots}
         self.added: set[str] = set()
-        self.humans = scripted_humans(self.spec, self.scenario)
+        self._reset_people()
         for h in self.humans:
             self.scene.set_hand(self.data, h.name, h.pos)
-        self.tracker = HandTracker(len(self.humans), self.dt, self.rng, noise=self.hand_noise,
-                                   latency=self.hand_latency, dropout=self.hand_dropout)
         self._hand_held: dict[str, tuple[str, np.ndarray] | None] = {h.name: None
                                                                     for h in self.humans}
         mujoco.mj_forward(self.model, self.data)
-
-    @property
-    def script_done(self) -> bool:
-        return all(h.done for h in self.humans)
 
     def _present(self, name: str) -> bool:
         return self.scene.objects[name].present or name in self.added
@@ -123,13 +107,10 @@ class MujocoWorld:
         for h in self.humans:
             if not h.inside:
                 continue
-            for g in self.hand_geoms[h.name]:
-                for name, r in self.scene.robots.items():
-                    if name in {x[1] for x in out if x[0] == h.name}:
-                        continue
-                    if any(mujoco.mj_geomDistance(self.model, self.data, g, rg, 0.01, None)
-                           < 0.01 for rg in self._robot_geoms[name]):
-                        out.append((h.name, name, h.speed))
+            for name, robot_geoms in self._robot_geoms.items():
+                if any(mujoco.mj_geomDistance(self.model, self.data, g, rg, 0.01, None) < 0.01
+                       for g in self.hand_geoms[h.name] for rg in robot_geoms):
+                    out.append((h.name, name, h.speed))
         return out
 
     def toppled(self) -> list[str]:
