@@ -20,6 +20,8 @@
 #   r̄_2^1 = [0 0 1(A1 at o_1^3) ∧ 1(o_1^3 at target)]-> S1 leave until A1 holds the bar
 #   r̄_2^3 = [c(o_1^5) 0 0]                           -> approach until A1 has the bar's left end
 # The pushed blocks' targets are given in the bar's frame, so they stay met when the bar moves.
+# The arches are 3.3 cm tall, so that the roof is 1 mm over the bar when they stand on the
+# table and rests on it when the bar is lifted: their place relative to the bar is the same.
 name: assembly
 description: >-
   Dual-arm assembly: place two yellow blocks, thread a green bar through them, push them
@@ -30,18 +32,21 @@ tolerances: {engage: 0.01, target: 0.01, home: 0.01, contact: 0.06}
 reaction: {matrix: 3}
 workspace:
   table: {center: [0.0, 0.1, -0.02], size: [1.2, 0.8, 0.04]}
+  # The frame is two rests under the bar's ends: a rail under the whole bar would carry the
+  # arches by their walls instead of the bar by their roofs.
   fixtures:
-    frame: {position: [0.0, 0.30, 0.14], size: [0.50, 0.04, 0.02], color: gray}
+    frame_left: {position: [-0.205, 0.30, 0.14], size: [0.025, 0.04, 0.02], color: gray}
+    frame_right: {position: [0.205, 0.30, 0.14], size: [0.025, 0.04, 0.02], color: gray}
 objects:
-  YL: {position: [-0.30, 0.18, 0.02], size: [0.04, 0.06, 0.04], color: yellow, shape: arch,
-       handles: {push: [-0.045, 0.0, 0.015]}}
-  YR: {position: [0.30, 0.18, 0.02], size: [0.04, 0.06, 0.04], color: yellow, shape: arch,
-       handles: {push: [0.045, 0.0, 0.015]}}
+  YL: {position: [-0.30, 0.18, 0.0165], size: [0.04, 0.06, 0.033], color: yellow, shape: arch,
+       handles: {push: [-0.038, 0.0, 0.0125]}}
+  YR: {position: [0.30, 0.18, 0.0165], size: [0.04, 0.06, 0.033], color: yellow, shape: arch,
+       handles: {push: [0.038, 0.0, 0.0125]}}
   bar:
     position: [0.0, 0.16, 0.01]
     size: [0.44, 0.02, 0.02]
     color: green
-    handles: {hold: [-0.20, 0.0, 0.0], left: [-0.16, 0.0, 0.0], right: [0.19, 0.0, 0.0]}
+    handles: {hold: [-0.20, 0.0, 0.0], left: [-0.16, 0.0, 0.0], right: [0.16, 0.0, 0.0]}
 robots:
   A1:
     base: [-0.40, -0.30, 0.0]
@@ -55,7 +60,7 @@ robots:
         label: lay bar
       - object: YL
         pattern: pick-and-place
-        target: [-0.10, 0.0, 0.02]
+        target: [-0.10, 0.0, 0.0165]
         label: place YL on the bar
         leave: {until: "at_target(A2.1) and at_home(A2.1)"}
       - object: bar
@@ -66,7 +71,7 @@ robots:
         # The paper's r̄_1^3 is c(o_2^3); "and at_target(A2.2)" keeps the hold while A2 redoes
         # a push that a person undid (A-(c), Fig. 11): A2 is still at the bar's end then.
         manipulate: {until: "at_target(A2.2) and c(A2, 3)"}
-      - {object: YL, handle: push, pattern: push, relative_to: bar, target: [-0.03, 0.0, 0.01],
+      - {object: YL, handle: push, pattern: push, relative_to: bar, target: [-0.03, 0.0, 0.0065],
          label: push YL}
       - object: bar
         handle: left
@@ -82,10 +87,10 @@ robots:
     subtasks:
       - object: YR
         pattern: pick-and-place
-        target: [0.10, 0.0, 0.02]
+        target: [0.10, 0.0, 0.0165]
         label: place YR
         leave: {until: "near(A1, A1.3) and at_target(A1.3)"}
-      - {object: YR, handle: push, pattern: push, relative_to: bar, target: [0.03, 0.0, 0.01],
+      - {object: YR, handle: push, pattern: push, relative_to: bar, target: [0.03, 0.0, 0.0065],
          label: push YR}
       - object: bar
         handle: right

@@ -201,6 +201,12 @@ class ArmIK:
         mujoco.mj_forward(self.model, data)
         self._q_cmd = self.ready_q.copy()
 
+    def commanded_tcp(self, data: mujoco.MjData) -> np.ndarray:
+        """TCP position of the commanded joints (the measured one before the first step)."""
+        if self._q_cmd is None:
+            return self.tcp_pose(data)[0]
+        return self._p.tcp()[0]
+
     def tcp_pose(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
         """Measured TCP position and rotation matrix (from ``data``'s last forward kinematics)."""
         sid = self.index.tcp_site_id

@@ -54,6 +54,7 @@ HAND_RADIUS = 0.02
 DENSITY = 700.0  # kg/m^3 (wood)
 MASS_RANGE = (0.05, 0.3)
 WALL = 0.005  # m, open-box wall thickness
+OBJECT_FRICTION = 0.4  # sliding friction of objects and the table
 
 COLORS: Mapping[str, tuple[float, float, float, float]] = {
     "red": (0.85, 0.15, 0.12, 1), "green": (0.2, 0.65, 0.25, 1), "blue": (0.15, 0.35, 0.85, 1),
@@ -293,7 +294,10 @@ def _object_xml(o: ObjectSpec, pos: Sequence[float], quat: Sequence[float]) -> s
     col = (f'contype="{A.COL_OBJECT}" '
            f'conaffinity="{A.COL_STATIC | A.COL_OBJECT | A.COL_ROBOT | A.COL_HUMAN}"')
     rgba = _f(*color_rgba(o.color))
-    common = f'rgba="{rgba}" friction="1.0 0.005 0.0001" condim="4" {col}'
+    # mu = 0.4 on objects and table: a block pushed near its top slides instead of tipping
+    # (it tips when mu > half its length / push height); grasps hold by the pads' mu = 1.5
+    # (MuJoCo takes the larger of two geoms' friction).
+    common = f'rgba="{rgba}" friction="{OBJECT_FRICTION} 0.005 0.0001" condim="4" {col}'
     if o.shape == "arch":
         # A block with a tunnel along x, open at the bottom: it straddles a bar lying on the
         # table, slides along it, and is lifted with it (the bar's top meets the roof).
@@ -408,7 +412,7 @@ def scene_mjcf(spec: TaskSpec) -> tuple[str, dict]:
     <geom name="floor" type="plane" pos="0 0 {FLOOR_Z}" size="5 5 0.05" material="floor"
           contype="{A.COL_STATIC}" conaffinity="{A.COL_OBJECT | A.COL_ROBOT}"/>
     <geom name="table" type="box" pos="{_f(*center)}" size="{_f(*th)}" material="table"
-          friction="0.8 0.005 0.0001" contype="{A.COL_STATIC}"
+          friction="{OBJECT_FRICTION} 0.005 0.0001" contype="{A.COL_STATIC}"
           conaffinity="{A.COL_OBJECT | A.COL_ROBOT}"/>
     {chr(10).join('    ' + g for g in legs).strip()}
     {chr(10).join('    ' + g for g in fixtures).strip()}

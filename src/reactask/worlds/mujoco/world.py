@@ -24,12 +24,25 @@ from ...core.task import Pattern, TaskSpec
 from ...core.types import Decision, Mode, Observation, Phase
 from ...specs.scenario import Scenario
 from ..sensing import PeopleWorld
+from .arm import JOINT_LIMITS, KP, KV
 from .ik import ArmIK
 from .scene import build_scene
+from .trajectory import TcpProfile
 
 CLEARANCE = 0.08  # m above a target's height when moving across the table
 MIN_TRAVEL_Z = 0.10  # m: never cross the table lower than this
-OVER_TOL = 0.015  # m: horizontally this close to the target counts as "over it"
+BLEND = 0.03  # m: a way-point this close gives way to the next one
+# A push or a press moves an object in sliding contact; at the robot's 0.3 m/s a block on
+# mu = 0.4 slides on 1.1 cm after the finger stops, more than the target tolerance.
+CONTACT_SPEED = 0.08  # m/s
+HAND_SETTLE = 0.3  # s: time constant of an object settling into the person's hand
+HOLD_RADIUS = 0.02  # m: a waiting decision this close to the reference means "stay here"
+SETTLE_MAX = 1.0  # s: at most this long to come to rest at a phase's last aim
+GRIP_TIME = 0.2  # s: the fingers' closing before the arm moves on
+OPEN_GAP = 0.075  # m: fingers this far apart have let go (open: 0.085) ...
+OPEN_MAX = 0.8  # s: ... or after this long
+SERVO_LEAD = np.array(KV) / np.array(KP)  # s, per joint
+RESYNC = 0.05  # m: a reference this far from the IK's commanded TCP restarts at the TCP
 
 
 def _z_axis(q: Sequence[float]) -> np.ndarray:
@@ -38,9 +51,16 @@ def _z_axis(q: Sequence[float]) -> np.ndarray:
     return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
 
 
-def _grasp_yaw(size: Sequence[float]) -> float:
-    """Close the fingers across the narrower horizontal side of an object."""
-    return math.pi / 2 if size[0] > size[1] else 0.0
+def _grasp_yaw(obj, pattern: Pattern) -> float:
+    """Heading of the fingers' closing axis for a subtask on ``obj``.
+
+    Across the narrower horizontal side of a box; across the walls of an arch (its tunnel runs
+    along x, so its x faces are open in the middle and pads there would close on nothing). A
+    push or a press presses with the pads' broad face, along x unless the object is longer in x.
+    """
+    if obj.shape == "arch" and pattern not in (Pattern.PUSH, Pattern.FIX):
+        return math.pi / 2
+    return math.pi / 2 if obj.size[0] > obj.size[1] else 0.0
 
 
 class MujocoWorld(PeopleWorld):
@@ -58,6 +78,9 @@ class MujocoWorld(PeopleWorld):
         self._subtasks = {r.name: r.subtasks for r in spec.robots}
         self._objspec = {o.name: o for o in spec.objects}
         self.iks = {name: ArmIK(self.model, self.scene, name) for name in self.scene.robots}
+        self.profiles = {r.name: TcpProfile(self.dt, r.speed) for r in spec.robots}
+        self._ctrl_lo = np.array([lo for lo, _ in JOINT_LIMITS])
+        self._ctrl_hi = np.array([hi for _, hi in JOINT_LIMITS])
         # The scripted hand is kinematic (mocap): if it collided, a script that puts a hand
         # where a gripper must go would decide the outcome instead of the planner. It moves
         # objects only by holding them; how close it comes to a robot is measured, not felt.
@@ -79,12 +102,20 @@ class MujocoWorld(PeopleWorld):
         self.scene.set_ready(self.data)
         for ik in self.iks.values():
             ik.reset(self.data)
+        for name, prof in self.profiles.items():
+            prof.reset(self.scene.tcp_pose(self.data, name)[0])
         self.held: dict[str, str | None] = {r: None for r in self.scene.robots}
+        # per robot: (subtask, phase, aim, speed, yaw, grasping) of the last moving AM tick,
+        # and the settle in progress (see _settle_step)
+        self._last: dict[str, tuple | None] = {r: None for r in self.scene.robots}
+        self._settle: dict[str, dict | None] = {r: None for r in self.scene.robots}
+        self._q_prev: dict[str, np.ndarray | None] = {r: None for r in self.scene.robots}
         self.added: set[str] = set()
         self._reset_people()
         for h in self.humans:
             self.scene.set_hand(self.data, h.name, h.pos)
-        self._hand_held: dict[str, tuple[str, np.ndarray] | None] = {h.name: None
+        # human -> (object, offset from the hand at the tick's start, at its end)
+        self._hand_held: dict[str, tuple[str, np.ndarray, np.ndarray] | None] = {h.name: None
                                                                     for h in self.humans}
         mujoco.mj_forward(self.model, self.data)
 
@@ -166,62 +197,170 @@ class MujocoWorld(PeopleWorld):
                     self.added.add(name)
                     self.scene.place_object(self.data, name, human.pos)
             held = human.held
+            hh = self._hand_held[human.name]
             if held is None:
+                if hh is not None:
+                    # A person sets an object down, they do not throw it: the scripted hand
+                    # arrives at full speed, so the object is stopped where it is let go.
+                    o = self.scene.objects[hh[0]]
+                    self.data.qvel[o.dof_adr:o.dof_adr + 6] = 0.0
                 self._hand_held[human.name] = None
-            elif (self._hand_held[human.name] is None
-                  or self._hand_held[human.name][0] != held[0]):
+            elif hh is None or hh[0] != held[0]:
                 p, _ = self.scene.object_pose(self.data, held[0])
-                self._hand_held[human.name] = (held[0], p - start)
+                self._hand_held[human.name] = (held[0], p - start, p - start)
                 for r in self.scene.robots:  # the person has priority over a robot's weld
                     if self.held[r] == held[0]:
                         self.scene.detach(self.data, r, held[0])
                         self.held[r] = None
+            else:
+                # The person's grip settles: the object slides into the hand's centre over
+                # HAND_SETTLE s, so that "move O to P" puts the object, not the hand, at P (a
+                # grasp 1.5 cm off the centre put O1 1.5 cm off its target: seen in S-a).
+                off = hh[2] * max(0.0, 1.0 - self.dt / HAND_SETTLE)
+                self._hand_held[human.name] = (hh[0], hh[2], off)
             moves.append((start, np.array(human.pos, dtype=float)))
         return moves
 
-    def _aim(self, tcp: np.ndarray, target: Sequence[float]) -> np.ndarray:
-        """Go over things, not through them: up, across at a clearance height, then down."""
+    def _aim(self, pos: np.ndarray, target: Sequence[float]) -> np.ndarray:
+        """Go over things, not through them: up, across at a clearance height, then down.
+
+        ``pos`` is the reference TCP. Each way-point gives way to the next :data:`BLEND` before
+        it is reached, so the jerk-limited profile rounds the corner instead of stopping in it.
+        """
         tgt = np.asarray(target, dtype=float)
         z_clear = max(tgt[2] + CLEARANCE, MIN_TRAVEL_Z)
-        if math.hypot(*(tgt[:2] - tcp[:2])) <= OVER_TOL or tgt[2] >= z_clear - 1e-6:
+        if math.hypot(*(tgt[:2] - pos[:2])) <= BLEND or tgt[2] >= z_clear - 1e-6:
             return tgt
-        if tcp[2] < z_clear - 0.01:
-            return np.array([tcp[0], tcp[1], z_clear])
+        if pos[2] < z_clear - BLEND:
+            return np.array([pos[0], pos[1], z_clear])
         return np.array([tgt[0], tgt[1], z_clear])
+
+    def _grasp_point(self, st) -> np.ndarray:
+        p, q = self.scene.object_pose(self.data, st.object)
+        off = np.array(self._objspec[st.object].handles.get(st.handle, (0.0, 0.0, 0.0))
+                       if st.handle else (0.0, 0.0, 0.0))
+        R = np.empty(9)
+        mujoco.mju_quat2Mat(R, q)
+        return p + R.reshape(3, 3) @ off
+
+    def _settle_step(self, name: str, d: Decision, prof: TcpProfile) -> np.ndarray | None:
+        """Finish a motion before the next one (a robot program's settle-grasp / settle-open).
+
+        The engine ends an approach or a manipulation as soon as the robot or the object is
+        within its tolerance, while the arm is still decelerating; letting go then throws the
+        object (seen: an arch released at 0.15 m/s slid 6 cm and tipped over). So after an
+        approach that ends in a grasp, and after every manipulation, the world first brings the
+        arm to rest at the phase's last aim (at most :data:`SETTLE_MAX`; fingers closing for a
+        grasp), then waits :data:`GRIP_TIME` for the fingers to close, or opens them until they
+        are :data:`OPEN_GAP` apart (seen: rising with the fingers half open dragged a block
+        along and flipped it), and only then follows the new decision. A human-aware stop ends
+        a settle at once. Returns this tick's reference, or None when not settling.
+        """
+        st = self._settle[name]
+        if st is None:
+            return None
+        if d.mode is Mode.HM:
+            self._settle[name] = self._last[name] = None
+            return None
+        if st["stage"] == "move":
+            ref = prof.step(st["aim"], st["speed"])
+            if (float(np.linalg.norm(prof.velocity)) < 1e-3
+                    and float(np.linalg.norm(prof.position - st["aim"])) < 1e-3
+                    or self.time >= st["until"]):
+                if st["then"] is None:
+                    self._settle[name] = self._last[name] = None
+                else:
+                    st["stage"] = st["then"]
+                    st["until"] = self.time + (GRIP_TIME if st["then"] == "close" else OPEN_MAX)
+            return ref
+        opened = st["stage"] == "open" and self.scene.finger_gap(self.data, name) >= OPEN_GAP
+        if self.time >= st["until"] or opened:
+            self._settle[name] = self._last[name] = None
+        return prof.stop()
+
+    def _begin_settle(self, name: str, d: Decision, st_now, grasps_now: bool) -> None:
+        last = self._last[name]
+        if last is None or d.mode is not Mode.AM or self._settle[name] is not None:
+            return
+        sub, phase, aim, speed, yaw, grasping = last
+        if (d.subtask, d.phase) == (sub, phase):
+            return
+        if phase is Phase.APPROACH and d.phase is Phase.MANIPULATE and d.subtask == sub:
+            then = "close" if grasps_now else None
+        elif phase is Phase.MANIPULATE:
+            then = "open" if grasping else None
+        else:
+            return
+        self._settle[name] = {"stage": "move", "aim": aim, "speed": speed, "yaw": yaw,
+                              "until": self.time + SETTLE_MAX, "then": then,
+                              "closed": then == "close" or (phase is Phase.MANIPULATE
+                                                              and grasping)}
 
     def _robot_step(self, d: Decision, r) -> None:
         name = r.name
         st = (self._subtasks[name][d.subtask - 1]
               if d.subtask is not None and d.subtask >= 1 else None)
         tcp = self.scene.tcp_pose(self.data, name)[0]
-        yaw = _grasp_yaw(self._objspec[st.object].size) if st is not None else 0.0
-        if d.target is not None:
-            sliding = (st is not None and d.phase is Phase.MANIPULATE
-                       and st.pattern in (Pattern.PUSH, Pattern.FIX))
-            # A push or a press moves along the table in contact: no going over things.
-            aim = (tcp if d.mode is Mode.HM
-                   else np.asarray(d.target, dtype=float) if sliding
-                   else self._aim(tcp, d.target))
-            self.data.ctrl[self.scene.robots[name].actuator_ids] = \
-                self.iks[name].solve(self.data, aim, dt=self.dt, yaw=yaw)
+        prof = self.profiles[name]
+        ik = self.iks[name]
+        if np.linalg.norm(prof.position - ik.commanded_tcp(self.data)) > RESYNC:
+            prof.reset(tcp)  # the IK could not follow (a joint limit, a blocked arm)
         contact_pattern = st is not None and st.pattern in (Pattern.PUSH, Pattern.FIX)
-        if d.grip or contact_pattern:
-            self.scene.set_gripper(self.data, name, 0.0)
+        self._begin_settle(name, d, st, d.grip and not contact_pattern)
+        ref = self._settle_step(name, d, prof)
+        settle = self._settle[name]
+        if ref is not None:
+            yaw = (settle or {}).get("yaw", self._last[name][4] if self._last[name] else 0.0)
+            stage = settle["stage"] if settle is not None else "done"
+            closed = (stage == "close" or (stage == "move" and settle["closed"])
+                      or (stage == "done" and d.grip) or contact_pattern)
         else:
-            self.scene.set_gripper(self.data, name, 0.085)
-        if not d.grip and self.held[name] is not None:
+            yaw = _grasp_yaw(self._objspec[st.object], st.pattern) if st is not None else 0.0
+            if d.target is None or d.mode is Mode.HM:
+                ref = prof.stop()
+                self._last[name] = None
+            else:
+                sliding = (d.phase is Phase.MANIPULATE and contact_pattern)
+                holding = (d.waiting and math.dist(d.target, prof.position) <= HOLD_RADIUS)
+                # A push or a press moves along the table in contact: no going over things.
+                aim = (prof.position if holding
+                       else np.asarray(d.target, dtype=float) if sliding
+                       else self._aim(prof.position, d.target))
+                if sliding and st.pattern is Pattern.PUSH and not holding:
+                    # A push is level, at the handle's height. The engine's aim is the measured
+                    # TCP plus the object's remaining way; the TCP's small sag under the contact
+                    # fed back every tick walked the finger down 2 cm in a second (seen).
+                    aim = np.array([aim[0], aim[1], self._grasp_point(st)[2]])
+                speed = CONTACT_SPEED if sliding else None
+                # Waiting where it is ("stay put" is the measured TCP): hold the reference. To
+                # chase the measured TCP would drift (seen: an arm holding one end of a bar that
+                # rests on the table crept 4 cm up in 8 s, the servo's sag fed back as target).
+                ref = prof.stop() if holding else prof.step(aim, speed)
+                self._last[name] = (d.subtask, d.phase, aim, speed, yaw,
+                                    d.grip and not contact_pattern)
+            closed = d.grip or contact_pattern
+        q_cmd = ik.solve(self.data, ref, dt=self.dt, yaw=yaw)
+        prev = self._q_prev[name]
+        self._q_prev[name] = q_cmd
+        if prev is not None:
+            # Velocity feed-forward: a position servo with damping kv lags a ramp by kv/kp x
+            # speed (seen: 3 cm behind the reference at 0.3 m/s, enough to clip a block's edge).
+            # Leading the command by kv/kp x the commanded joint speed cancels that lag.
+            q_cmd = q_cmd + SERVO_LEAD * (q_cmd - prev) / self.dt
+        self.data.ctrl[self.scene.robots[name].actuator_ids] = np.clip(
+            q_cmd, self._ctrl_lo, self._ctrl_hi)
+        self.scene.set_gripper(self.data, name, 0.0 if closed else 0.085)
+        if not closed and self.held[name] is not None:
             self.scene.detach(self.data, name, self.held[name])
             self.held[name] = None
-        if d.grip and self.held[name] is None and st is not None and self._present(st.object):
-            p, q = self.scene.object_pose(self.data, st.object)
-            off = np.array(self._objspec[st.object].handles.get(st.handle, (0.0, 0.0, 0.0))
-                           if st.handle else (0.0, 0.0, 0.0))
-            R = np.empty(9)
-            mujoco.mju_quat2Mat(R, q)
-            grasp_pt = p + R.reshape(3, 3) @ off
+        # The weld goes on as soon as the engine grips, at the relative pose of that moment (the
+        # settle then brings the arm to rest): a person who lets go as soon as the robot
+        # manipulates (a hand-over, S-(e)) must not drop the object while the fingers close.
+        if (d.grip and self.held[name] is None and st is not None
+                and not contact_pattern and self._present(st.object)):
             in_hand = any(hh is not None and hh[0] == st.object
                           for hh in self._hand_held.values())
-            if (np.linalg.norm(tcp - grasp_pt) <= 1.5 * self.spec.tolerances.engage
+            if (np.linalg.norm(tcp - self._grasp_point(st)) <= 1.5 * self.spec.tolerances.engage
                     and not in_hand):
                 self.scene.attach(self.data, name, st.object)
                 self.held[name] = st.object
@@ -237,10 +376,10 @@ class MujocoWorld(PeopleWorld):
                 self.scene.set_hand(self.data, human.name, hand)
                 hh = self._hand_held[human.name]
                 if hh is not None:
-                    obj, off = hh
+                    obj, off0, off1 = hh
                     o = self.scene.objects[obj]
-                    self.data.qpos[o.qpos_adr:o.qpos_adr + 3] = hand + off
-                    self.data.qvel[o.dof_adr:o.dof_adr + 3] = (p1 - p0) / self.dt
+                    self.data.qpos[o.qpos_adr:o.qpos_adr + 3] = hand + off0 + a * (off1 - off0)
+                    self.data.qvel[o.dof_adr:o.dof_adr + 3] = (p1 - p0 + off1 - off0) / self.dt
                     self.data.qvel[o.dof_adr + 3:o.dof_adr + 6] = 0.0
             mujoco.mj_step(self.model, self.data)
         self.time += self.dt
