@@ -500,6 +500,10 @@ class Engine:
                     self._set(rs, 2, t)
                     continue
                 rs.grip = st.grasps and not r1
+                if not r1 and st.grasps:
+                    # Engaged and gripping while r̄ holds the phase (a two-arm carry waits for
+                    # the other arm): this is where it took the object, for a later withdraw.
+                    rs.grasp.setdefault(rs.i, (tuple(P[st.obj]), tuple(x)))
                 # Engaged and held by r̄: stay put. Chasing the grasp point of an object one is
                 # holding would drag it along (the grasp is never exactly at the point).
                 aim = tuple(eng) if r1 else tuple(x)

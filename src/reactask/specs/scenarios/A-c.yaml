@@ -2,16 +2,20 @@ name: A-c
 task: assembly
 paper: Sec. V.B.2 A-(c), Table III, Fig. 11
 description: >-
-  While A2 holds the bar's right end, the person lifts the bar off its pose and slides YR away
+  While A2 holds the bar's right end, the person slides the bar off its pose and YR away
   from its place, then leaves: A1 must grasp the bar again before A2 lets go and redoes its push.
 steps:
   - when: {agent: A1, subtask: 3, phase: leave}
     actions:
-      - wait: 0.3
+      # long enough for A1 to be clear of the bar in physics too, where it first opens its
+      # fingers at rest (about 0.3 s) before it rises
+      - wait: 0.8
       - enter
       - move: bar
       - grasp: bar
-      - move: [0.0, 0.0, 0.035]
+      # slid 2 cm along its axis, through the arches (lifting it would lift them too, and put
+      # YL off its place as well: a different case)
+      - move: [0.02, 0.0, 0.01]
       - release
       - move: YR
       - grasp: YR

@@ -35,7 +35,6 @@ BLEND = 0.03  # m: a way-point this close gives way to the next one
 # A push or a press moves an object in sliding contact; at the robot's 0.3 m/s a block on
 # mu = 0.4 slides on 1.1 cm after the finger stops, more than the target tolerance.
 CONTACT_SPEED = 0.08  # m/s
-HAND_SETTLE = 0.3  # s: time constant of an object settling into the person's hand
 HOLD_RADIUS = 0.02  # m: a waiting decision this close to the reference means "stay here"
 SETTLE_MAX = 1.0  # s: at most this long to come to rest at a phase's last aim
 GRIP_TIME = 0.2  # s: the fingers' closing before the arm moves on
@@ -114,8 +113,8 @@ class MujocoWorld(PeopleWorld):
         self._reset_people()
         for h in self.humans:
             self.scene.set_hand(self.data, h.name, h.pos)
-        # human -> (object, offset from the hand at the tick's start, at its end)
-        self._hand_held: dict[str, tuple[str, np.ndarray, np.ndarray] | None] = {h.name: None
+        # human -> (object, its offset from the hand)
+        self._hand_held: dict[str, tuple[str, np.ndarray] | None] = {h.name: None
                                                                     for h in self.humans}
         mujoco.mj_forward(self.model, self.data)
 
@@ -207,17 +206,11 @@ class MujocoWorld(PeopleWorld):
                 self._hand_held[human.name] = None
             elif hh is None or hh[0] != held[0]:
                 p, _ = self.scene.object_pose(self.data, held[0])
-                self._hand_held[human.name] = (held[0], p - start, p - start)
+                self._hand_held[human.name] = (held[0], p - start)
                 for r in self.scene.robots:  # the person has priority over a robot's weld
                     if self.held[r] == held[0]:
                         self.scene.detach(self.data, r, held[0])
                         self.held[r] = None
-            else:
-                # The person's grip settles: the object slides into the hand's centre over
-                # HAND_SETTLE s, so that "move O to P" puts the object, not the hand, at P (a
-                # grasp 1.5 cm off the centre put O1 1.5 cm off its target: seen in S-a).
-                off = hh[2] * max(0.0, 1.0 - self.dt / HAND_SETTLE)
-                self._hand_held[human.name] = (hh[0], hh[2], off)
             moves.append((start, np.array(human.pos, dtype=float)))
         return moves
 
@@ -376,10 +369,10 @@ class MujocoWorld(PeopleWorld):
                 self.scene.set_hand(self.data, human.name, hand)
                 hh = self._hand_held[human.name]
                 if hh is not None:
-                    obj, off0, off1 = hh
+                    obj, off = hh
                     o = self.scene.objects[obj]
-                    self.data.qpos[o.qpos_adr:o.qpos_adr + 3] = hand + off0 + a * (off1 - off0)
-                    self.data.qvel[o.dof_adr:o.dof_adr + 3] = (p1 - p0 + off1 - off0) / self.dt
+                    self.data.qpos[o.qpos_adr:o.qpos_adr + 3] = hand + off
+                    self.data.qvel[o.dof_adr:o.dof_adr + 3] = (p1 - p0) / self.dt
                     self.data.qvel[o.dof_adr + 3:o.dof_adr + 6] = 0.0
             mujoco.mj_step(self.model, self.data)
         self.time += self.dt
