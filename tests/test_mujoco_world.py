@@ -1,4 +1,4 @@
-"""Tier 3 in physics: the engine drives MuJoCo arms (issue 3, in progress: stacking so far)."""
+"""Tier 3 in physics: the engine drives MuJoCo arms through the three tasks and all 13 cases."""
 
 import math
 
@@ -10,6 +10,7 @@ pytest.importorskip("mink")
 from reactask.core import Mode  # noqa: E402
 from reactask.eval.runner import run_episode  # noqa: E402
 from reactask.specs import find_scenario, find_task  # noqa: E402
+from reactask.specs.registry import scenario_names  # noqa: E402
 from reactask.worlds.mujoco.world import MujocoWorld  # noqa: E402
 
 pytestmark = pytest.mark.slow
@@ -26,16 +27,46 @@ def test_stacking_completes_in_physics_with_every_phase_in_order():
     assert math.dist(o3, (-0.04, 0.02, 0.06)) <= 0.01
 
 
-@pytest.mark.parametrize("name", ["S-a", "S-c", "S-e", "S-f"])
-def test_stacking_case_in_physics(name):
+# Expected cut-points the physics does not reproduce, with the reason (docs/paper-notes.md N14).
+PHYSICS_DIFFERS = {
+    # A2 is stopped (h_e, the person's hand at c1's fix point) about 2 cm before it reaches the
+    # point, where the kinematic arm arrives in time: f2 = 1, it approaches again (j = 1)
+    # instead of "both touch c1 -> leave" (j = 3). The rest of the case matches.
+    ("P-c", 0): "A2 stops short of c1's fix point: f = [1, 1, 0, 0] -> approach",
+}
+
+
+@pytest.mark.parametrize("name", scenario_names())
+def test_every_case_in_physics(name):
+    """Each case of Sec. V.B in MuJoCo: the task completes with every object at rest at its
+    target, no robot touches a moving person, nothing topples or drops, and every cut-point the
+    paper gives for the case (its scenario file's ``expect.cut``) is taken."""
     sc = find_scenario(name)
     spec = find_task(sc.task)
-    r = run_episode(spec, sc, world=MujocoWorld(spec, sc), max_time=90)
+    r = run_episode(spec, sc, world=MujocoWorld(spec, sc), max_time=120)
     assert r.success, r.failure
-    back = [s for s in r.mode_switches if s.to is Mode.AM and s.features is not None]
-    want = sc.expect.cut[-1]
-    assert any(s.features == tuple(want["features"]) and s.cut_phase == want["cut_phase"]
-               for s in back), [(s.features, s.cut_phase) for s in back]
+    m = r.metrics
+    assert m["contacts_while_human_moving"] == 0, m
+    assert m["toppled_objects"] == 0 and m["dropped_objects"] == 0, m
+    back = [(s.agent, s.features, s.cut_phase, s.next_subtask)
+            for s in r.mode_switches if s.to is Mode.AM and s.features is not None]
+    for k, want in enumerate(sc.expect.cut):
+        hit = any(a == want["agent"] and f == tuple(want["features"])
+                  and j == want["cut_phase"]
+                  and ("next_subtask" not in want or n == want["next_subtask"])
+                  for a, f, j, n in back)
+        if (name, k) in PHYSICS_DIFFERS:
+            assert not hit, f"{name} cut {k} now matches the paper: drop it from PHYSICS_DIFFERS"
+            continue
+        assert hit, (want, back)
+
+
+def test_assembly_and_packing_complete_in_physics():
+    for task in ("assembly", "packing"):
+        spec = find_task(task)
+        r = run_episode(spec, world=MujocoWorld(spec), max_time=90)
+        assert r.success, (task, r.failure)
+        assert r.metrics["toppled_objects"] == 0, (task, r.metrics)
 
 
 def test_a_users_spec_without_arm_bases_runs_in_physics(tmp_path):

@@ -1,12 +1,15 @@
 """The ``reactask`` command line. ``--json`` on every command for scripts; text otherwise.
 
 Errors in user input (a bad spec, an unknown task, a malformed feature list) print one clear
-line to stderr and exit 1; they never show a traceback.
+line to stderr and exit 1; they never show a traceback. A rendering option that cannot apply
+(``--video`` without ``--world mujoco``, an odd ``--size``, an unknown ``--camera``) is a usage
+error, like an unknown option: exit 2 with the usage line.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import sys
 from pathlib import Path
 from typing import Any, Optional
@@ -109,6 +112,18 @@ def _features(text: str) -> list[int]:
     return [int(p) for p in parts]
 
 
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise typer.BadParameter(f"WIDTHxHEIGHT in pixels, e.g. 640x480; got {text!r}",
+                                 param_hint="'--size'") from None
+    if not (16 <= w <= 8192 and 16 <= h <= 8192):
+        raise typer.BadParameter(f"16 to 8192 pixels a side, got {text!r}",
+                                 param_hint="'--size'")
+    return w, h
+
+
 @app.command()
 def reaction(
     matrix: int = typer.Option(3, "--matrix", "-m", help="Ω_H^1, Ω_H^2 or Ω_H^3 (Eq. 14-16)."),
@@ -173,13 +188,41 @@ def run(
     seed: int = typer.Option(0, help="Seed for the world's noise."),
     hand_noise: float = typer.Option(
         0.0, help="Standard deviation of the tracked hand's noise, in metres."),
+    video: Optional[Path] = typer.Option(
+        None, "--video", help="Render the episode to this H.264 MP4 (--world mujoco only)."),
+    frames: Optional[Path] = typer.Option(
+        None, "--frames", help="Render the episode to PNG files frame_00000.png … in this "
+                               "directory, replacing those already there (--world mujoco only)."),
+    camera: str = typer.Option("overview", help="Camera for --video/--frames: overview, front "
+                                                "or top."),
+    fps: float = typer.Option(30.0, help="Frames per simulated second for --video/--frames, "
+                                         "rounded to a whole number of control ticks."),
+    size: str = typer.Option("640x480", help="Frame size for --video/--frames, WIDTHxHEIGHT."),
+    overlay: bool = typer.Option(True, help="Print the simulated time on each frame."),
 ) -> None:
-    """Run a task, alone or with a scripted person, and report its timeline."""
+    """Run a task, alone or with a scripted person, and report its timeline.
+
+    With --world mujoco, --video and --frames render the episode headless (MUJOCO_GL=egl by
+    default on Linux; set MUJOCO_GL=osmesa for OSMesa).
+    """
     from ..eval.runner import run_episode
     from ..specs import find_scenario
 
     if world not in ("kinematic", "mujoco"):
         raise UserError(f"unknown world {world!r}; available: kinematic, mujoco")
+    rendering = video is not None or frames is not None
+    width = height = 0
+    if rendering:
+        if world != "mujoco":
+            given = [o for o, v in (("--video", video), ("--frames", frames)) if v]
+            raise typer.BadParameter(f"rendering needs --world mujoco (the {world} world has "
+                                     f"no 3-D scene to render)", param_hint=given)
+        width, height = _size(size)
+        if not fps > 0:
+            raise typer.BadParameter(f"must be positive, got {fps:g}", param_hint="'--fps'")
+        if video is not None and (width % 2 or height % 2):
+            raise typer.BadParameter(f"an H.264 video needs an even width and height, got "
+                                     f"{width}x{height}", param_hint="'--size'")
     spec = _task(task)
     sc = find_scenario(scenario) if scenario else None
     if sc is not None and sc.task != spec.name:
@@ -187,22 +230,64 @@ def run(
                         f"{spec.name!r}")
     world_obj = None
     if world == "mujoco":
+        if rendering and sys.platform.startswith("linux"):
+            # MuJoCo reads MUJOCO_GL once, on its first import: headless EGL unless told otherwise
+            os.environ.setdefault("MUJOCO_GL", "egl")
         try:
             from ..worlds.mujoco.world import MujocoWorld
         except ImportError as e:
             raise UserError(f"the mujoco world needs the sim extra (pip install "
                             f"'reactask[sim]'): {e}") from None
+        except (AttributeError, OSError, RuntimeError) as e:
+            gl = os.environ.get("MUJOCO_GL")
+            if not gl:
+                raise
+            raise UserError(f"mujoco cannot load its OpenGL back end MUJOCO_GL={gl} ({e!r}); "
+                            f"headless rendering needs MUJOCO_GL=egl (libEGL) or "
+                            f"MUJOCO_GL=osmesa (libOSMesa)") from None
         world_obj = MujocoWorld(spec, sc, dt=dt, seed=seed, hand_noise=hand_noise)
+    recorder = None
+    if rendering:
+        from ..worlds.mujoco.render import Recorder, RenderError, camera_names
+
+        cams = camera_names(world_obj.model)
+        if camera not in cams:
+            raise typer.BadParameter(f"no camera {camera!r} in the scene; it has: "
+                                     + ", ".join(cams), param_hint="'--camera'")
+        try:
+            recorder = Recorder(world_obj, video=video, frames=frames, fps=fps, width=width,
+                                height=height, camera=camera, overlay=overlay)
+        except RenderError as e:
+            raise UserError(str(e)) from None
+        except OSError as e:
+            raise UserError(f"cannot write {video if video is not None else frames}: {e}"
+                            ) from None
+    on_tick = recorder.on_tick if recorder is not None else None
+
+    def status_line(t: float) -> str:
+        line = f"simulated {t:6.1f} s"
+        return line + (f", {recorder.frames_written} frames" if recorder is not None else "")
+
     quiet = json_ or not err.is_terminal
-    if quiet:
-        result = run_episode(spec, sc, dt=dt, max_time=max_time, seed=seed,
-                             hand_noise=hand_noise, world=world_obj)
-    else:
-        with err.status("running…") as status:
+    try:
+        if quiet:
             result = run_episode(spec, sc, dt=dt, max_time=max_time, seed=seed,
-                                 hand_noise=hand_noise, world=world_obj,
-                                 progress=lambda t: status.update(f"simulated {t:6.1f} s"))
+                                 hand_noise=hand_noise, world=world_obj, on_tick=on_tick)
+        else:
+            with err.status("rendering…" if recorder is not None else "running…") as status:
+                result = run_episode(spec, sc, dt=dt, max_time=max_time, seed=seed,
+                                     hand_noise=hand_noise, world=world_obj, on_tick=on_tick,
+                                     progress=lambda t: status.update(status_line(t)))
+    finally:
+        if recorder is not None:
+            recorder.close()
     data = result.to_json()
+    if recorder is not None:
+        data["video"] = str(video) if video is not None else None
+        data["frames"] = str(frames) if frames is not None else None
+        data["render"] = {"frames_written": recorder.frames_written,
+                          "fps": round(recorder.fps, 3), "camera": recorder.camera,
+                          "width": recorder.width, "height": recorder.height}
     if png is not None:
         from ..viz import gantt, save
 
@@ -222,6 +307,13 @@ def run(
             out.print(f"[red]{result.failure}[/red]")
         if png is not None:
             out.print(f"chart: {png}")
+        if recorder is not None:
+            how = (f"{recorder.frames_written} frames, {recorder.width}x{recorder.height} at "
+                   f"{recorder.fps:.3g} fps from camera {recorder.camera}")
+            if video is not None:
+                out.print(f"video: {video} ({how})", highlight=False)
+            if frames is not None:
+                out.print(f"frames: {frames} ({how}, as PNG)", highlight=False)
     if not result.success:
         raise typer.Exit(2)
 

@@ -13,6 +13,8 @@ steps:
   - when: {agent: A1, subtask: 2, phase: manipulate}
     actions:
       - wait: 2.5
+      # up and away first: c2's right end, where A2 goes next, is on the straight way out
+      - move: [0.08, 0.02, 0.20]
       - exit
 expect:
   cut:

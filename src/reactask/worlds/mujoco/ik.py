@@ -42,6 +42,10 @@ if TYPE_CHECKING:
     from .scene import SceneModel
 
 SOLVER = "daqp"
+# Arm-arm collision avoidance (mink.CollisionAvoidanceLimit): keep 2 cm between two arms'
+# geoms, active from 8 cm (seen: without it, in packing one arm's gripper hit the other's wrist).
+AVOID_MIN = 0.02
+AVOID_DETECT = 0.08
 DOWN = np.diag([1.0, -1.0, -1.0])  # TCP rotation pointing down, fingers closing along world x
 
 
@@ -93,7 +97,7 @@ class _ArmProblem:
 
     def __init__(self, model: mujoco.MjModel, joint_names: Sequence[str], site: str, *,
                  max_joint_speed: float, position_cost: float, orientation_cost: float,
-                 posture_cost: float) -> None:
+                 posture_cost: float, collision_pairs=None) -> None:
         self.model = model
         self.cfg = mink.Configuration(model)
         jids = [model.joint(n).id for n in joint_names]
@@ -108,6 +112,10 @@ class _ArmProblem:
         self.tasks = [self.frame, self.posture]
         self.limits = [mink.ConfigurationLimit(model),
                        mink.VelocityLimit(model, {n: max_joint_speed for n in joint_names})]
+        if collision_pairs:
+            self.limits.append(mink.CollisionAvoidanceLimit(
+                model, collision_pairs, minimum_distance_from_collisions=AVOID_MIN,
+                collision_detection_distance=AVOID_DETECT))
         others = sorted(set(range(model.nv)) - set(int(d) for d in self.dadr))
         self.constraints = [mink.DofFreezingTask(model, dof_indices=others)] if others else []
 
@@ -155,7 +163,7 @@ class ArmIK:
                  max_speed: float | None = None, max_joint_speed: float = 2.0,
                  position_cost: float = 1.0, orientation_cost: float = 0.1,
                  posture_cost: float = 1e-2, damping: float = 1e-3,
-                 resync_tol: float = 0.25) -> None:
+                 resync_tol: float = 0.25, avoid_robots: bool = True) -> None:
         if robot not in scene_model.robots:
             raise KeyError(f"no robot {robot!r} in the scene; robots are "
                            f"{', '.join(scene_model.robots)}")
@@ -169,9 +177,20 @@ class ArmIK:
         self.max_speed = float(max_speed)
         self.damping = float(damping)
         self.resync_tol = float(resync_tol)
+        pairs = None
+        if avoid_robots and len(scene_model.robots) > 1:
+            def geoms(body_ids):
+                return [int(g) for g in range(model.ngeom)
+                        if model.geom_bodyid[g] in set(int(b) for b in body_ids)
+                        and model.geom_contype[g]]
+            own = geoms(self.index.body_ids)
+            others = [g for name, r in scene_model.robots.items() if name != robot
+                      for g in geoms(r.body_ids)]
+            pairs = [(own, others)]
         self._p = _ArmProblem(model, self.joint_names, model.site(self.index.tcp_site_id).name,
                               max_joint_speed=max_joint_speed, position_cost=position_cost,
-                              orientation_cost=orientation_cost, posture_cost=posture_cost)
+                              orientation_cost=orientation_cost, posture_cost=posture_cost,
+                              collision_pairs=pairs)
         self.qadr = self._p.qadr
         self.ready_q = np.array(self.index.ready_q, dtype=float)
         self._q_cmd: np.ndarray | None = None

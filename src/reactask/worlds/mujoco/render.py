@@ -33,7 +33,7 @@ import re
 import warnings
 from fractions import Fraction
 from pathlib import Path
-from typing import Any
+from typing import Any, Self
 
 import mujoco
 import numpy as np
@@ -147,8 +147,11 @@ class Recorder:
     # -- output ----------------------------------------------------------------------------
 
     def _open_video(self) -> None:
-        import av
-
+        try:
+            import av
+        except ImportError as e:
+            raise RenderError(f"writing an MP4 needs PyAV (pip install 'reactask[sim]'): {e}"
+                              ) from e
         try:
             av.codec.Codec("libx264", "w")
         except Exception as e:
@@ -257,7 +260,7 @@ class Recorder:
                 self._renderer.close()
                 self._renderer = None
 
-    def __enter__(self) -> "Recorder":
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, *exc: object) -> None:

@@ -24,6 +24,7 @@ from ...core.task import Pattern, TaskSpec
 from ...core.types import Decision, Mode, Observation, Phase
 from ...specs.scenario import Scenario
 from ..sensing import PeopleWorld
+from . import arm as A
 from .arm import JOINT_LIMITS, KP, KV
 from .ik import ArmIK
 from .scene import build_scene
@@ -38,7 +39,8 @@ CONTACT_SPEED = 0.08  # m/s
 HOLD_RADIUS = 0.02  # m: a waiting decision this close to the reference means "stay here"
 SETTLE_MAX = 1.0  # s: at most this long to come to rest at a phase's last aim
 GRIP_TIME = 0.2  # s: the fingers' closing before the arm moves on
-OPEN_GAP = 0.075  # m: fingers this far apart have let go (open: 0.085) ...
+OPEN_MARGIN = 0.03  # m: fingers open this much wider than the object
+OPEN_SLACK = 0.01  # m: fingers this close to their opening have let go ...
 OPEN_MAX = 0.8  # s: ... or after this long
 SERVO_LEAD = np.array(KV) / np.array(KP)  # s, per joint
 RESYNC = 0.05  # m: a reference this far from the IK's commanded TCP restarts at the TCP
@@ -236,6 +238,16 @@ class MujocoWorld(PeopleWorld):
         mujoco.mju_quat2Mat(R, q)
         return p + R.reshape(3, 3) @ off
 
+    def _opening(self, st, yaw: float) -> float:
+        """Finger gap for approaching or letting go of ``st``'s object: its width across the
+        fingers plus :data:`OPEN_MARGIN` (the full 8.5 cm stroke pushed a neighbouring packed
+        segment 1.5 cm aside when the gripper opened between them: seen in packing)."""
+        if st is None:
+            return A.STROKE
+        size = self._objspec[st.object].size
+        across = size[1] if abs(math.sin(yaw)) > 0.5 else size[0]
+        return float(min(A.STROKE, across + OPEN_MARGIN))
+
     def _settle_step(self, name: str, d: Decision, prof: TcpProfile) -> np.ndarray | None:
         """Finish a motion before the next one (a robot program's settle-grasp / settle-open).
 
@@ -245,7 +257,7 @@ class MujocoWorld(PeopleWorld):
         approach that ends in a grasp, and after every manipulation, the world first brings the
         arm to rest at the phase's last aim (at most :data:`SETTLE_MAX`; fingers closing for a
         grasp), then waits :data:`GRIP_TIME` for the fingers to close, or opens them until they
-        are :data:`OPEN_GAP` apart (seen: rising with the fingers half open dragged a block
+        are  within :data:`OPEN_SLACK` of their opening (seen: rising with the fingers half open dragged a block
         along and flipped it), and only then follows the new decision. A human-aware stop ends
         a settle at once. Returns this tick's reference, or None when not settling.
         """
@@ -266,7 +278,8 @@ class MujocoWorld(PeopleWorld):
                     st["stage"] = st["then"]
                     st["until"] = self.time + (GRIP_TIME if st["then"] == "close" else OPEN_MAX)
             return ref
-        opened = st["stage"] == "open" and self.scene.finger_gap(self.data, name) >= OPEN_GAP
+        opened = (st["stage"] == "open" and self.scene.finger_gap(self.data, name)
+                  >= self._opening(st.get("subtask"), st["yaw"]) - OPEN_SLACK)
         if self.time >= st["until"] or opened:
             self._settle[name] = self._last[name] = None
         return prof.stop()
@@ -285,6 +298,7 @@ class MujocoWorld(PeopleWorld):
         else:
             return
         self._settle[name] = {"stage": "move", "aim": aim, "speed": speed, "yaw": yaw,
+                              "subtask": self._subtasks[name][sub - 1] if sub else None,
                               "until": self.time + SETTLE_MAX, "then": then,
                               "closed": then == "close" or (phase is Phase.MANIPULATE
                                                               and grasping)}
@@ -342,7 +356,7 @@ class MujocoWorld(PeopleWorld):
             q_cmd = q_cmd + SERVO_LEAD * (q_cmd - prev) / self.dt
         self.data.ctrl[self.scene.robots[name].actuator_ids] = np.clip(
             q_cmd, self._ctrl_lo, self._ctrl_hi)
-        self.scene.set_gripper(self.data, name, 0.0 if closed else 0.085)
+        self.scene.set_gripper(self.data, name, 0.0 if closed else self._opening(st, yaw))
         if not closed and self.held[name] is not None:
             self.scene.detach(self.data, name, self.held[name])
             self.held[name] = None
