@@ -155,3 +155,18 @@ def test_physics_speed_reports_a_factor_per_task():
     assert set(out) == {"stacking", "assembly", "packing"}
     for r in out.values():
         assert r["sim_s"] > 0.4 and r["wall_s"] > 0 and r["realtime_factor"] > 0
+
+
+def test_format_bench_reports_the_physics_cases_against_three_minutes():
+    from reactask.eval.bench import format_bench
+
+    base = {"machine": {}, "tasks": {}, "scaling": []}
+    ok = dict(base, physics_cases={"cases": 13, "wall_s": 80.0, "sim_s": 500.0,
+                                   "all_success": True, "per_case": {}})
+    assert "(≤180 s: PASS)" in format_bench(ok)
+    slow = dict(base, physics_cases={"cases": 13, "wall_s": 200.0, "sim_s": 500.0,
+                                     "all_success": True, "per_case": {}})
+    assert "(≤180 s: MISS)" in format_bench(slow)
+    failed = dict(base, physics_cases={"cases": 13, "wall_s": 80.0, "sim_s": 500.0,
+                                       "all_success": False, "per_case": {}})
+    assert "NOT all complete" in format_bench(failed) and "MISS" in format_bench(failed)

@@ -254,6 +254,9 @@ def run_bench(*, repeats: int = 5,
         say(f"scaling {robots} robots x {subtasks} subtasks: engine {us:.1f} µs/step")
     if physics:
         out["physics"] = physics_speed(say)
+        cases = physics_cases(say)
+        if cases:
+            out["physics_cases"] = cases
     return out
 
 
@@ -281,6 +284,34 @@ def physics_speed(say: Callable[[str], None] = lambda msg: None) -> dict[str, An
                      "realtime_factor": round(factor, 1)}
         say(f"physics {name}: {factor:.1f}x real time")
     return out
+
+
+TARGET_CASES_S = 180.0  # issue 3: all 13 cases in physics in <= 3 minutes
+
+
+def physics_cases(say: Callable[[str], None] = lambda msg: None) -> dict[str, Any]:
+    """Every interaction case in MuJoCo, one after the other on one core: total wall time,
+    simulated time, and whether each completed. Empty without the ``sim`` extra."""
+    try:
+        from ..worlds.mujoco.world import MujocoWorld
+    except ImportError:
+        return {}
+    from ..specs.registry import find_scenario, scenario_names
+    per: dict[str, Any] = {}
+    t_all = time.perf_counter()
+    for name in scenario_names():
+        sc = find_scenario(name)
+        spec = find_task(sc.task)
+        t0 = time.perf_counter()
+        r = run_episode(spec, sc, world=MujocoWorld(spec, sc), max_time=120.0)
+        per[name] = {"success": r.success, "sim_s": round(r.sim_time, 2),
+                     "wall_s": round(time.perf_counter() - t0, 2)}
+        say(f"physics case {name}: {'ok' if r.success else 'FAILED'}, "
+            f"{per[name]['wall_s']:.1f} s wall for {r.sim_time:.1f} s")
+    wall = time.perf_counter() - t_all
+    return {"cases": len(per), "wall_s": round(wall, 1),
+            "sim_s": round(sum(c["sim_s"] for c in per.values()), 1),
+            "all_success": all(c["success"] for c in per.values()), "per_case": per}
 
 
 def _verdict(ok: bool) -> str:
@@ -319,6 +350,13 @@ def format_bench(result: dict[str, Any]) -> str:
         for name, r in result["physics"].items():
             f = r["realtime_factor"]
             lines.append(f"{name:<18} {f:>11.1f} {_verdict(f >= TARGET_REALTIME):>5}")
+    c = result.get("physics_cases")
+    if c:
+        lines += ["", f"all {c['cases']} cases in MuJoCo, one core: {c['wall_s']:.1f} s wall for "
+                      f"{c['sim_s']:.1f} s simulated, "
+                      f"{'all complete' if c['all_success'] else 'NOT all complete'} "
+                      f"(≤{TARGET_CASES_S:.0f} s: "
+                      f"{_verdict(c['wall_s'] <= TARGET_CASES_S and c['all_success'])})"]
     return "\n".join(lines)
 
 
