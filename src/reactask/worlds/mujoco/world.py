@@ -43,6 +43,7 @@ OPEN_MARGIN = 0.03  # m: fingers open this much wider than the object
 OPEN_SLACK = 0.01  # m: fingers this close to their opening have let go ...
 OPEN_MAX = 0.8  # s: ... or after this long
 SERVO_LEAD = np.array(KV) / np.array(KP)  # s, per joint
+MAX_JOINT_SPEED = 2.0  # rad/s, ArmIK's velocity limit
 RESYNC = 0.05  # m: a reference this far from the IK's commanded TCP restarts at the TCP
 
 
@@ -353,7 +354,10 @@ class MujocoWorld(PeopleWorld):
             # Velocity feed-forward: a position servo with damping kv lags a ramp by kv/kp x
             # speed (seen: 3 cm behind the reference at 0.3 m/s, enough to clip a block's edge).
             # Leading the command by kv/kp x the commanded joint speed cancels that lag.
-            q_cmd = q_cmd + SERVO_LEAD * (q_cmd - prev) / self.dt
+            # Clipped at the IK's joint speed limit: a resync of the IK's command (a blocked arm)
+            # is a jump, not a speed, and must not kick the servos.
+            qd = np.clip((q_cmd - prev) / self.dt, -MAX_JOINT_SPEED, MAX_JOINT_SPEED)
+            q_cmd = q_cmd + SERVO_LEAD * qd
         self.data.ctrl[self.scene.robots[name].actuator_ids] = np.clip(
             q_cmd, self._ctrl_lo, self._ctrl_hi)
         self.scene.set_gripper(self.data, name, 0.0 if closed else self._opening(st, yaw))
