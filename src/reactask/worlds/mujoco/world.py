@@ -285,7 +285,7 @@ class MujocoWorld(PeopleWorld):
             self._settle[name] = self._last[name] = None
         return prof.stop()
 
-    def _begin_settle(self, name: str, d: Decision, st_now, grasps_now: bool) -> None:
+    def _begin_settle(self, name: str, d: Decision, grasps_now: bool) -> None:
         last = self._last[name]
         if last is None or d.mode is not Mode.AM or self._settle[name] is not None:
             return
@@ -314,14 +314,13 @@ class MujocoWorld(PeopleWorld):
         if np.linalg.norm(prof.position - ik.commanded_tcp(self.data)) > RESYNC:
             prof.reset(tcp)  # the IK could not follow (a joint limit, a blocked arm)
         contact_pattern = st is not None and st.pattern in (Pattern.PUSH, Pattern.FIX)
-        self._begin_settle(name, d, st, d.grip and not contact_pattern)
+        self._begin_settle(name, d, d.grip and not contact_pattern)
+        settle = self._settle[name]  # as it is this tick, also when it ends in it
         ref = self._settle_step(name, d, prof)
-        settle = self._settle[name]
         if ref is not None:
-            yaw = (settle or {}).get("yaw", self._last[name][4] if self._last[name] else 0.0)
-            stage = settle["stage"] if settle is not None else "done"
-            closed = (stage == "close" or (stage == "move" and settle["closed"])
-                      or (stage == "done" and d.grip) or contact_pattern)
+            yaw = settle["yaw"]
+            closed = (settle["stage"] == "close" or contact_pattern
+                      or (settle["stage"] == "move" and settle["closed"]))
         else:
             yaw = _grasp_yaw(self._objspec[st.object], st.pattern) if st is not None else 0.0
             if d.target is None or d.mode is Mode.HM:
