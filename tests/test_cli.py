@@ -95,3 +95,20 @@ def test_check_shipped_and_missing():
     assert "valid" in cli("check", "assembly").stdout
     p = cli("check", "nope.yaml", ok=False)
     assert p.returncode == 1 and "cannot read" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_check_takes_a_scenario_and_names_the_line_of_its_mistake(tmp_path):
+    info = json.loads(cli("check", "S-c", "--json").stdout)
+    assert info == {"valid": True, "kind": "scenario", "name": "S-c", "task": "stacking",
+                    "steps": 1, "actions": 7, "expected_cuts": 1}
+    p = tmp_path / "mine.yaml"
+    p.write_text("name: mine\ntask: stacking\nsteps:\n"
+                 "  - when: {agent: A1, subtask: 2, phase: approach}\n"
+                 "    actions:\n      - enter\n      - move: O2.nohandle\n      - exit\n")
+    r = cli("check", str(p), ok=False)
+    assert r.returncode == 1
+    assert f"{p}:7: at steps[1].actions[2]: object 'O2' has no handle 'nohandle'" in r.stderr
+    # the same file against a task with fewer subtasks: the trigger's line
+    p.write_text(p.read_text().replace("subtask: 2", "subtask: 9").replace(".nohandle", ""))
+    r = cli("check", str(p), ok=False)
+    assert f"{p}:4: at steps[1].when: A1 has subtasks 1..5" in r.stderr

@@ -27,13 +27,24 @@ def test_stacking_completes_in_physics_with_every_phase_in_order():
     assert math.dist(o3, (-0.04, 0.02, 0.06)) <= 0.01
 
 
-# Expected cut-points the physics does not reproduce, with the reason (docs/paper-notes.md N14).
+# Expected cut-points the physics does not reproduce feature for feature, with the cut it takes
+# instead, which must still be the reaction the paper's text describes (docs/paper-notes.md N14).
 PHYSICS_DIFFERS = {
     # A2 is stopped (h_e, the person's hand at c1's fix point) about 2 cm before it reaches the
-    # point, where the kinematic arm arrives in time: f2 = 1, it approaches again (j = 1)
-    # instead of "both touch c1 -> leave" (j = 3). The rest of the case matches.
-    ("P-c", 0): "A2 stops short of c1's fix point: f = [1, 1, 0, 0] -> approach",
+    # point, approaches again when the person stands still, and then waits in HM beside the hand
+    # while A1 places c2. It leaves to reset once A1 has placed c2 (f1 = 0: its hold is no longer
+    # needed), "A2 waits for A1 before leaving to reset" of Sec. V.B.3, where the kinematic arm,
+    # there in time, is taken over by the hand ([1, 0, 0, 0] -> 3) before A1 has placed c2.
+    ("P-c", 0): {"agent": "A2", "subtask": 1, "features": [0, 0, 1, 0], "cut_phase": 3,
+                 "next_subtask": 2},
 }
+
+
+def _takes(back, want) -> bool:
+    return any(a == want["agent"] and i == want.get("subtask", i)
+               and f == tuple(want["features"]) and j == want["cut_phase"]
+               and ("next_subtask" not in want or n == want["next_subtask"])
+               for a, i, f, j, n in back)
 
 
 @pytest.mark.parametrize("name", scenario_names())
@@ -48,17 +59,13 @@ def test_every_case_in_physics(name):
     m = r.metrics
     assert m["contacts_while_human_moving"] == 0, m
     assert m["toppled_objects"] == 0 and m["dropped_objects"] == 0, m
-    back = [(s.agent, s.features, s.cut_phase, s.next_subtask)
+    back = [(s.agent, s.cut_subtask, s.features, s.cut_phase, s.next_subtask)
             for s in r.mode_switches if s.to is Mode.AM and s.features is not None]
     for k, want in enumerate(sc.expect.cut):
-        hit = any(a == want["agent"] and f == tuple(want["features"])
-                  and j == want["cut_phase"]
-                  and ("next_subtask" not in want or n == want["next_subtask"])
-                  for a, f, j, n in back)
         if (name, k) in PHYSICS_DIFFERS:
-            assert not hit, f"{name} cut {k} now matches the paper: drop it from PHYSICS_DIFFERS"
-            continue
-        assert hit, (want, back)
+            assert not _takes(back, want), f"{name} cut {k} now matches: drop PHYSICS_DIFFERS"
+            want = PHYSICS_DIFFERS[name, k]
+        assert _takes(back, want), (want, back)
 
 
 def test_assembly_and_packing_complete_in_physics():

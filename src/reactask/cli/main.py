@@ -88,12 +88,51 @@ def scenarios(task: Optional[str] = typer.Option(None, help="Only this task's sc
     out.print(t)
 
 
+def _is_scenario(name_or_path: str) -> bool:
+    """A file with ``task`` and ``steps`` at the top, or a shipped scenario's name."""
+    from ..specs.registry import SCENARIOS_DIR, TASKS_DIR
+
+    p = Path(name_or_path)
+    if p.is_file():
+        import yaml
+
+        try:
+            d = yaml.safe_load(p.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, yaml.YAMLError):
+            return False  # the task loader reports the problem with its line
+        return isinstance(d, dict) and "steps" in d and "robots" not in d
+    return (not (TASKS_DIR / f"{name_or_path}.yaml").is_file()
+            and (SCENARIOS_DIR / f"{name_or_path}.yaml").is_file())
+
+
 @app.command()
-def check(spec: str = typer.Argument(..., help="A task spec file (.yaml) or a shipped name."),
+def check(spec: str = typer.Argument(..., help="A task spec or scenario file (.yaml), or a "
+                                               "shipped name."),
+          task: Optional[str] = typer.Option(None, "--task", help="For a scenario: check it "
+                                             "against this task instead of its own 'task'."),
           json_: bool = typer.Option(False, "--json", help="Print JSON.")) -> None:
-    """Validate a task spec; exit 0 when valid, 1 with the reason when not."""
+    """Validate a task spec or a scenario; exit 0 when valid, 1 with file:line and the reason
+    when not. A scenario is checked against its task (its names, triggers and points)."""
+    if _is_scenario(spec):
+        from ..specs import find_scenario
+        from ..specs.scenario import check_scenario
+
+        sc = find_scenario(spec)
+        t = _task(task or sc.task)
+        check_scenario(sc, t)
+        info = {"valid": True, "kind": "scenario", "name": sc.name, "task": t.name,
+                "steps": len(sc.steps), "actions": sum(len(st.actions) for st in sc.steps),
+                "expected_cuts": len(sc.expect.cut)}
+        if json_:
+            _emit(info)
+        else:
+            out.print(f"[green]valid[/green]: scenario {sc.name} on task {t.name} — "
+                      f"{info['steps']} steps, {info['actions']} actions, "
+                      f"{info['expected_cuts']} expected cut-points")
+        return
     s = _task(spec)
-    info = {"valid": True, "name": s.name, "robots": {r.name: len(r.subtasks) for r in s.robots},
+    info = {"valid": True, "kind": "task", "name": s.name,
+            "robots": {r.name: len(r.subtasks) for r in s.robots},
             "humans": [h.name for h in s.humans], "objects": [o.name for o in s.objects],
             "reaction": s.reaction.name}
     if json_:

@@ -267,8 +267,12 @@ def _yaml_error(e: yaml.YAMLError, file: str) -> SpecError:
                      line=mark.line + 1 if mark else None)
 
 
-def load_task(path: str | Path) -> TaskSpec:
-    """Load a task spec file. Raises :class:`SpecError` (with file and line) on any problem."""
+def read_document(path: str | Path, empty: str) -> tuple[Any, "_Doc"]:
+    """Parse a YAML file into plain data plus the line of every field path in it.
+
+    Raises :class:`SpecError` with the file (and the line, where YAML knows it) when the file
+    cannot be read, is not UTF-8, is not YAML, or is empty (``empty`` says what it should hold).
+    """
     p = Path(path)
     file = str(p)
     try:
@@ -281,19 +285,23 @@ def load_task(path: str | Path) -> TaskSpec:
     doc = _Doc(file)
     try:
         node = yaml.compose(text, Loader=yaml.SafeLoader)
+        if node is None:
+            raise SpecError("", f"the file is empty; {empty}", file=file)
+        return doc.build(node, ""), doc
     except yaml.reader.ReaderError as e:
         line = text[: e.position].count("\n") + 1
         raise SpecError("", f"not valid YAML: character {e.character!r} is not allowed",
                         file=file, line=line) from None
-    except yaml.YAMLError as e:
-        raise _yaml_error(e, file) from None
-    if node is None:
-        raise SpecError("", "the file is empty; a task needs name, robots and objects",
-                        file=file)
-    try:
-        data = doc.build(node, "")
-        return task_from_data(data, source=file)
-    except yaml.YAMLError as e:  # e.g. a bad merge key, found while building
+    except yaml.YAMLError as e:  # also a bad merge key, found while building
         raise _yaml_error(e, file) from None
     except SpecError as e:
         raise e.located(file, e.line or doc.line(e.path)) from None
+
+
+def load_task(path: str | Path) -> TaskSpec:
+    """Load a task spec file. Raises :class:`SpecError` (with file and line) on any problem."""
+    data, doc = read_document(path, "a task needs name, robots and objects")
+    try:
+        return task_from_data(data, source=doc.file)
+    except SpecError as e:
+        raise e.located(doc.file, e.line or doc.line(e.path)) from None

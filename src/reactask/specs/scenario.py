@@ -20,9 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
-
-import yaml
+from typing import Any, Mapping
 
 from ..core.task import SpecError, TaskSpec
 
@@ -74,6 +72,17 @@ class Scenario:
     speed: float = 0.4  # m/s, the hand's default speed
     expect: Expectation = field(default_factory=Expectation)
     source: str | None = None
+    # field path -> line in ``source``, so that a check against the task can name the line
+    lines: Mapping[str, int] = field(default_factory=dict, compare=False, repr=False)
+
+    def line(self, path: str) -> int | None:
+        """The line of a field path (or of its nearest parent) in the scenario's file."""
+        while path:
+            if path in self.lines:
+                return self.lines[path]
+            cut = max(path.rfind("."), path.rfind("["))
+            path = path[:cut] if cut > 0 else ""
+        return None
 
 
 def _err(path: str, msg: str) -> SpecError:
@@ -156,38 +165,77 @@ def scenario_from_data(d: Any, source: str | None = None) -> Scenario:
 
 
 def load_scenario(path: str | Path) -> Scenario:
-    p = Path(path)
+    """Load a scenario file. Raises :class:`SpecError` (with file and line) on any problem."""
+    from dataclasses import replace
+
+    from .loader import read_document
+
+    data, doc = read_document(path, "a scenario needs name, task and steps")
     try:
-        data = yaml.safe_load(p.read_text(encoding="utf-8"))
-        return scenario_from_data(data, source=str(p))
+        return replace(scenario_from_data(data, source=doc.file), lines=dict(doc.lines))
     except SpecError as e:
-        raise e.located(str(p), None) from None
-    except (OSError, yaml.YAMLError) as e:
-        raise SpecError("", f"cannot read scenario: {e}", file=str(p)) from None
+        raise e.located(doc.file, e.line or doc.line(e.path)) from None
 
 
 def check_scenario(sc: Scenario, spec: TaskSpec) -> None:
-    """Check that a scenario's names exist in the task it runs on."""
+    """Check that a scenario's names exist in the task it runs on (errors name the line)."""
+    def fail(path: str, msg: str) -> SpecError:
+        return SpecError(path, msg, file=sc.source, line=sc.line(path))
+
     robots = {r.name: len(r.subtasks) for r in spec.robots}
     objects = {o.name: o for o in spec.objects}
     humans = [h.name for h in spec.humans]
     if sc.human is not None and sc.human not in humans:
-        raise SpecError("human", f"the task has no human {sc.human!r} (it has {humans})",
-                        file=sc.source)
+        raise fail("human", f"the task has no human {sc.human!r} (it has {humans})")
     for n, st in enumerate(sc.steps, start=1):
         w = st.when
         if w.agent is not None and w.agent not in robots:
-            raise SpecError(f"steps[{n}].when", f"no robot {w.agent!r}", file=sc.source)
+            raise fail(f"steps[{n}].when", f"no robot {w.agent!r}; robots are "
+                                           f"{', '.join(robots)}")
         if w.subtask is not None and w.agent and not 0 <= w.subtask <= robots[w.agent]:
-            raise SpecError(f"steps[{n}].when", f"{w.agent} has subtasks 1..{robots[w.agent]}",
-                            file=sc.source)
+            raise fail(f"steps[{n}].when", f"{w.agent} has subtasks 1..{robots[w.agent]}")
         for m, a in enumerate(st.actions, start=1):
             p = f"steps[{n}].actions[{m}]"
             if a.kind in ("grasp", "add") and a.arg not in objects:
-                raise SpecError(p, f"no object {a.arg!r}", file=sc.source)
+                raise fail(p, f"no object {a.arg!r}; objects are {', '.join(objects)}")
             if a.kind == "add" and objects[a.arg].present:
-                raise SpecError(p, f"{a.arg} is present from the start; only objects with "
-                                   f"'present: false' can be added", file=sc.source)
+                raise fail(p, f"{a.arg} is present from the start; only objects with "
+                              f"'present: false' can be added")
+            if a.kind == "move" and isinstance(a.arg, str):
+                try:
+                    _check_point(spec, a.arg)
+                except SpecError as e:
+                    raise fail(p, e.message) from None
+    for n, c in enumerate(sc.expect.cut, start=1):
+        p = f"expect.cut[{n}]"
+        if not isinstance(c, dict) or not {"agent", "features", "cut_phase"} <= set(c):
+            raise fail(p, "a cut is {agent, subtask?, features: [f1, f2, f3, f4], cut_phase, "
+                          "next_subtask?}")
+        if c["agent"] not in robots:
+            raise fail(f"{p}.agent", f"no robot {c['agent']!r}")
+        f = c["features"]
+        if not (isinstance(f, list) and len(f) == 4 and all(v in (0, 1) for v in f)):
+            raise fail(f"{p}.features", f"expected four 0/1 values, got {f!r}")
+        if c["cut_phase"] not in (1, 2, 3):
+            raise fail(f"{p}.cut_phase", f"expected 1, 2 or 3, got {c['cut_phase']!r}")
+
+
+def _check_point(spec: TaskSpec, target: str) -> None:
+    parts = target.split(".")
+    objects = {o.name: o for o in spec.objects}
+    if parts[0] in objects:
+        if len(parts) == 2 and parts[1] not in objects[parts[0]].handles:
+            have = ", ".join(sorted(objects[parts[0]].handles)) or "none"
+            raise SpecError("", f"object {parts[0]!r} has no handle {parts[1]!r} (it has: "
+                                f"{have})")
+        if len(parts) <= 2:
+            return
+    robots = {r.name: r for r in spec.robots}
+    if (len(parts) == 3 and parts[2] == "target" and parts[0] in robots and parts[1].isdigit()
+            and 1 <= int(parts[1]) <= len(robots[parts[0]].subtasks)):
+        return
+    raise SpecError("", f"cannot resolve the point {target!r}: expected an object, obj.handle, "
+                        f"ROBOT.i.target or [x, y, z]")
 
 
 def resolve_point(spec: TaskSpec, target: Any, objects: dict[str, list[float]]) -> list[float]:
