@@ -3,7 +3,7 @@
 Imports numpy and nothing that does I/O.
 """
 
-from .engine import Engine, EngineState, RobotState
+from .engine import Engine, EngineOptions, EngineState, RobotState
 from .expr import ExprError, parse
 from .model import TaskModel
 from .reaction import TABLE_I, CoefficientMatrix, MatrixError, builtin_matrix
@@ -13,7 +13,7 @@ from .types import (Decision, Mode, ModeSwitch, Observation, ObservationError, P
                     Tick)
 
 __all__ = [
-    "CoefficientMatrix", "CollabTerm", "Decision", "Engine", "EngineState", "ExprError",
+    "CoefficientMatrix", "CollabTerm", "Decision", "Engine", "EngineOptions", "EngineState", "ExprError",
     "HumanSpec", "MatrixError", "Mode", "ModeSwitch", "ObjectSpec", "Observation",
     "ObservationError", "Pattern", "Phase", "Presence", "RobotSpec", "RobotState", "SpecError",
     "SubtaskSpec", "TABLE_I", "TaskModel", "TaskSpec", "Tick", "Tolerances", "TriggerParams",

@@ -24,6 +24,33 @@ from .types import (Decision, Mode, ModeSwitch, Observation, ObservationError, P
 _PHASES = (None, Phase.APPROACH, Phase.MANIPULATE, Phase.LEAVE)
 _INF = math.inf
 
+TRIGGERS = ("human-aware", "presence", "none")
+
+
+@dataclass(frozen=True)
+class EngineOptions:
+    """Which parts of the method run: the defaults are the paper's method. The others are the
+    ablations of Sec. V.F and the baselines a cell would use instead.
+
+    collaboration: the collaboration vectors r̄ take part in the task progress tracking (f1 at
+        a cut-point, and h_e's watched features). False is Fig. 11's "without": only the
+        geometry 1(d_k^{i2}) says whether an interrupted subtask still has to happen.
+    trigger: ``human-aware`` is Eq. (10), h = h_s ∨ h_e; ``presence`` stops every robot while
+        any person is in the cell, moving or not (Fig. 14's "without", the usual safety-only
+        practice); ``none`` never stops for a person (Fig. 13's "without").
+    cut_points: False resumes the interrupted phase where it was (no Ω_H, no cut-point): with
+        ``trigger="presence"`` that is the industrial stop-on-human baseline.
+    """
+
+    collaboration: bool = True
+    trigger: str = "human-aware"
+    cut_points: bool = True
+
+    def __post_init__(self) -> None:
+        if self.trigger not in TRIGGERS:
+            raise ValueError(f"trigger must be one of {', '.join(TRIGGERS)}, got "
+                             f"{self.trigger!r}")
+
 
 @dataclass
 class Cut:
@@ -79,8 +106,9 @@ class Engine:
             send(d.agent, d.target, d.grip)
     """
 
-    def __init__(self, spec: TaskSpec) -> None:
+    def __init__(self, spec: TaskSpec, options: EngineOptions | None = None) -> None:
         self.spec = spec
+        self.options = options or EngineOptions()
         self.model = TaskModel(spec)
         m = self.model
         self._optional = [m.index[o.name] for o in spec.objects if not o.present]
@@ -251,6 +279,11 @@ class Engine:
         rs = self.state.robots[k]
         cr = self.model.robots[k]
         invalid = bool(bad) and self._invalid(k, cr, rs, bad)
+        trig = self.options.trigger
+        if trig != "human-aware":
+            # h = presence (every person, moving or still) or h = 0: no h_e either way.
+            moving = present if trig == "presence" else False
+            present = False
         if rs.mode is Mode.AM:
             if moving or invalid:
                 reason = "pose-invalid" if invalid else "human-moving"
@@ -290,7 +323,9 @@ class Engine:
             st = cr.subtasks[rs.i - 1]
             tp = self._trig
             d2 = (lambda c, st=st: math.dist(c.P[st.obj], st.target_now(c)))
-            feats = [(d2, True)] + list(st.rbar2_literals)
+            feats = [(d2, True)]
+            if self.options.collaboration:
+                feats += list(st.rbar2_literals)
             rs.watch = (rs.i, [(RateEstimator(fn(ctx), t, tp.tau_fast, tp.tau_slow), fn, dec)
                                for fn, dec in feats])
             return False
@@ -330,7 +365,7 @@ class Engine:
                    ) -> ModeSwitch:
         """HM -> AM: the cut-point j_k^* and the next subtask i_k^* (Eq. 11-13, Table I)."""
         rs.mode = Mode.AM
-        if rs.between:
+        if rs.between or not self.options.cut_points:
             return ModeSwitch(cr.name, t, Mode.AM, "resume")
         i = rs.i
         st = cr.subtasks[i - 1]
@@ -338,7 +373,7 @@ class Engine:
         tol = self._tol
         # f1: S_k^i "has not been completed": 1(d_k^{i2}), or a hold the others still need
         # (paper-notes N5).
-        pending = self._pending(st, ctx, rs.completed)
+        pending = self._pending(st, ctx, rs.completed, self.options.collaboration)
         robot_far = math.dist(P[k], st.engage(ctx)) > ENGAGE_HYSTERESIS * tol.engage
         humans_far = True
         for h in self.model.human_idx:
@@ -367,7 +402,8 @@ class Engine:
 
     # -- automatic mode ---------------------------------------------------------------------
 
-    def _pending(self, st: CompiledSubtask, ctx: Ctx, completed: set[int]) -> bool:
+    def _pending(self, st: CompiledSubtask, ctx: Ctx, completed: set[int],
+                 use_rbar: bool = True) -> bool:
         """r_k^{i2} ∨ r̄_k^{i2}: the manipulation of S_k^i still has to happen.
 
         r̄ only keeps a subtask pending until its manipulate phase has ended once: a hold that
@@ -377,7 +413,7 @@ class Engine:
         if math.dist(ctx.P[st.obj], st.target_now(ctx)) > self._tol.target:
             return True
         fn = st.rbar[1]
-        return fn is not None and st.i not in completed and fn(ctx)
+        return fn is not None and use_rbar and st.i not in completed and fn(ctx)
 
     def _choose(self, k: int, cr: CompiledRobot, ctx: Ctx) -> int | None:
         """i_k^* = argmax_i a_k^i (Eq. 8, 13): the first subtask whose goal is pending while
