@@ -70,7 +70,8 @@ def test_the_core_imports_numpy_and_nothing_that_does_io():
 
 def test_public_api_of_the_core_is_locked():
     assert sorted(reactask.core.__all__) == sorted([
-        "CoefficientMatrix", "CollabTerm", "Decision", "Engine", "EngineState", "ExprError",
+        "CoefficientMatrix", "CollabTerm", "Decision", "Engine", "EngineOptions", "EngineState",
+        "ExprError",
         "HumanSpec", "MatrixError", "Mode", "ModeSwitch", "ObjectSpec", "Observation",
         "ObservationError", "Pattern", "Phase", "Presence", "RobotSpec", "RobotState",
         "SpecError", "SubtaskSpec", "TABLE_I", "TaskModel", "TaskSpec", "Tick", "Tolerances",
