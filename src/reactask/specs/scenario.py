@@ -62,6 +62,17 @@ class Expectation:
 
 
 @dataclass(frozen=True)
+class PaperRowRef:
+    """Which switch back to AM of a run is a row of Tables II-IV (``reactask tables``): the
+    ``nth`` cut-point of ``agent`` (on ``subtask``, if given); negative counts from the end."""
+
+    row: str
+    agent: str
+    subtask: int | None = None
+    nth: int = 1
+
+
+@dataclass(frozen=True)
 class Scenario:
     name: str
     task: str
@@ -71,6 +82,7 @@ class Scenario:
     paper: str = ""
     speed: float = 0.4  # m/s, the hand's default speed
     expect: Expectation = field(default_factory=Expectation)
+    rows: tuple[PaperRowRef, ...] = ()
     source: str | None = None
     # field path -> line in ``source``, so that a check against the task can name the line
     lines: Mapping[str, int] = field(default_factory=dict, compare=False, repr=False)
@@ -142,7 +154,8 @@ def _action(v: Any, path: str) -> Action:
 def scenario_from_data(d: Any, source: str | None = None) -> Scenario:
     if not isinstance(d, dict):
         raise _err("", "a scenario is a mapping with name, task and steps")
-    allowed = {"name", "task", "steps", "human", "description", "paper", "speed", "expect"}
+    allowed = {"name", "task", "steps", "human", "description", "paper", "speed", "expect",
+               "rows"}
     for k in d:
         if k not in allowed:
             raise _err(k, f"unknown field {k!r}; expected one of {', '.join(sorted(allowed))}")
@@ -161,7 +174,30 @@ def scenario_from_data(d: Any, source: str | None = None) -> Scenario:
     return Scenario(name=str(d["name"]), task=str(d["task"]), steps=tuple(steps),
                     human=d.get("human"), description=str(d.get("description", "")),
                     paper=str(d.get("paper", "")), speed=float(d.get("speed", 0.4)),
-                    expect=expect, source=source)
+                    expect=expect, rows=_rows(d.get("rows")), source=source)
+
+
+def _rows(v: Any) -> tuple[PaperRowRef, ...]:
+    if v is None:
+        return ()
+    if not isinstance(v, dict):
+        raise _err("rows", "expected a mapping of table row -> {agent, subtask?, nth?}")
+    out = []
+    for name, ref in v.items():
+        p = f"rows.{name}"
+        if not isinstance(ref, dict) or "agent" not in ref:
+            raise _err(p, "expected {agent, subtask?, nth?}")
+        extra = set(ref) - {"agent", "subtask", "nth"}
+        if extra:
+            raise _err(f"{p}.{sorted(extra)[0]}", "unknown field; expected agent, subtask, nth")
+        nth = ref.get("nth", 1)
+        if not isinstance(nth, int) or nth == 0:
+            raise _err(f"{p}.nth", f"expected a non-zero integer, got {nth!r}")
+        sub = ref.get("subtask")
+        if sub is not None and not (isinstance(sub, int) and sub >= 1):
+            raise _err(f"{p}.subtask", f"expected a subtask number >= 1, got {sub!r}")
+        out.append(PaperRowRef(str(name), str(ref["agent"]), sub, nth))
+    return tuple(out)
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -218,6 +254,12 @@ def check_scenario(sc: Scenario, spec: TaskSpec) -> None:
             raise fail(f"{p}.features", f"expected four 0/1 values, got {f!r}")
         if c["cut_phase"] not in (1, 2, 3):
             raise fail(f"{p}.cut_phase", f"expected 1, 2 or 3, got {c['cut_phase']!r}")
+    for ref in sc.rows:
+        p = f"rows.{ref.row}"
+        if ref.agent not in robots:
+            raise fail(f"{p}", f"no robot {ref.agent!r}; robots are {', '.join(robots)}")
+        if ref.subtask is not None and ref.subtask > robots[ref.agent]:
+            raise fail(f"{p}", f"{ref.agent} has subtasks 1..{robots[ref.agent]}")
 
 
 def _check_point(spec: TaskSpec, target: str) -> None:

@@ -20,3 +20,7 @@ expect:
   # Both hold the bar and the hold is still needed: the person has priority, A1 lets go.
   cut:
     - {agent: A1, subtask: 3, features: [1, 0, 0, 0], cut_phase: 3}
+# The rows of Tables II-IV this case gives (reactask tables): the nth switch back to AM of an agent
+# (on a subtask); nth < 0 counts from the end.
+rows:
+  "A-(a)-A1": {agent: A1, subtask: 3}

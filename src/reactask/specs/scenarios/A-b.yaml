@@ -18,3 +18,7 @@ expect:
   # A1 leaves S3, skips S4 (done by the person) and goes on with S5.
   cut:
     - {agent: A1, subtask: 3, features: [0, 0, 1, 0], cut_phase: 3}
+# The rows of Tables II-IV this case gives (reactask tables): the nth switch back to AM of an agent
+# (on a subtask); nth < 0 counts from the end.
+rows:
+  "A-(b)-A1": {agent: A1, subtask: 3}

@@ -28,3 +28,8 @@ expect:
     - {agent: A1, subtask: 3, features: [1, 1, 1, 0], cut_phase: 1}
     # A2 holds the bar, its earlier push is undone: carry the bar back, release, redo S2.
     - {agent: A2, subtask: 3, features: [1, 0, 1, 1], cut_phase: 1, next_subtask: 2}
+# The rows of Tables II-IV this case gives (reactask tables): the nth switch back to AM of an agent
+# (on a subtask); nth < 0 counts from the end.
+rows:
+  "A-(c)-A1": {agent: A1, subtask: 3}
+  "A-(c)-A2": {agent: A2, subtask: 3}

@@ -21,3 +21,8 @@ expect:
     - {agent: A1, subtask: 2, features: [1, 1, 0, 0], cut_phase: 1}
     # P-(a)-2: the person leaves once A1 has it: A1 resumes placing c2.
     - {agent: A1, subtask: 2, features: [1, 0, 1, 0], cut_phase: 2}
+# The rows of Tables II-IV this case gives (reactask tables): the nth switch back to AM of an agent
+# (on a subtask); nth < 0 counts from the end.
+rows:
+  "P-(a)-1-A1": {agent: A1, subtask: 2, nth: 1}
+  "P-(a)-2-A1": {agent: A1, subtask: 2, nth: 2}

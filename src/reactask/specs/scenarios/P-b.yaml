@@ -22,3 +22,7 @@ expect:
   # Both hold c2, which is not in the box yet: A1 opens its gripper and leaves.
   cut:
     - {agent: A1, subtask: 2, features: [1, 0, 0, 0], cut_phase: 3}
+# The rows of Tables II-IV this case gives (reactask tables): the nth switch back to AM of an agent
+# (on a subtask); nth < 0 counts from the end.
+rows:
+  "P-(b)-A1": {agent: A1, subtask: 2}

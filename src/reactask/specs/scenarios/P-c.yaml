@@ -25,3 +25,11 @@ expect:
     # goes on with S2. (Table IV prints [0 1 1 0] for A1: in the paper A1 had already let go and
     # the person was not at A1's object; here A1 still holds c1 next to the person's hand.)
     - {agent: A1, subtask: 1, features: [0, 0, 0, 0], cut_phase: 3, next_subtask: 2}
+# The rows of Tables II-IV this case gives (reactask tables): the nth switch back to AM of an agent
+# (on a subtask); nth < 0 counts from the end.
+rows:
+  "P-(c)-1-A1": {agent: A1, subtask: 1}
+  "P-(c)-1-A2": {agent: A2, subtask: 1, nth: -1}
+  # P-(c)-2: the person exits while A1 holds c2 at its target and A2 is at c1: the last cuts
+  "P-(c)-2-A1": {agent: A1, subtask: 2, nth: -1}
+  "P-(c)-2-A2": {agent: A2, nth: -1}

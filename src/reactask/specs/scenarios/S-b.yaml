@@ -15,3 +15,7 @@ expect:
   # A1 resumes manipulating O2; O4 extends its sequence (S4).
   cut:
     - {agent: A1, subtask: 2, features: [1, 0, 1, 0], cut_phase: 2}
+# The rows of Tables II-IV this case gives (reactask tables): the nth switch back to AM of an agent
+# (on a subtask); nth < 0 counts from the end.
+rows:
+  "S-(b)": {agent: A1, subtask: 2}

@@ -16,3 +16,7 @@ expect:
   # A1 carries O3 back to where it grasped it, releases it, redoes S2, then S3.
   cut:
     - {agent: A1, subtask: 3, features: [1, 0, 1, 1], cut_phase: 1, next_subtask: 2}
+# The rows of Tables II-IV this case gives (reactask tables): the nth switch back to AM of an agent
+# (on a subtask); nth < 0 counts from the end.
+rows:
+  "S-(c)": {agent: A1, subtask: 3}

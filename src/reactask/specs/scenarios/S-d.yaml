@@ -25,3 +25,7 @@ expect:
   # A1 leaves O2; O5 is stacked later (S5).
   cut:
     - {agent: A1, subtask: 2, features: [0, 0, 1, 0], cut_phase: 3}
+# The rows of Tables II-IV this case gives (reactask tables): the nth switch back to AM of an agent
+# (on a subtask); nth < 0 counts from the end.
+rows:
+  "S-(d)": {agent: A1, subtask: 2}

@@ -19,3 +19,8 @@ expect:
     - {agent: A1, subtask: 3, features: [1, 1, 0, 0], cut_phase: 1}
     # S-(e)-2: the person leaves once A1 has it: A1 resumes manipulating O3.
     - {agent: A1, subtask: 3, features: [1, 0, 1, 0], cut_phase: 2}
+# The rows of Tables II-IV this case gives (reactask tables): the nth switch back to AM of an agent
+# (on a subtask); nth < 0 counts from the end.
+rows:
+  "S-(e)-1": {agent: A1, subtask: 3, nth: 1}
+  "S-(e)-2": {agent: A1, subtask: 3, nth: 2}

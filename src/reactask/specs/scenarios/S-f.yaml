@@ -31,3 +31,8 @@ expect:
     - {agent: A1, subtask: 4, features: [1, 0, 0, 0], cut_phase: 3}
     # S-(f)-2: the person has placed O4 and still touches it: A1 resumes leaving.
     - {agent: A1, subtask: 4, features: [0, 1, 0, 0], cut_phase: 3}
+# The rows of Tables II-IV this case gives (reactask tables): the nth switch back to AM of an agent
+# (on a subtask); nth < 0 counts from the end.
+rows:
+  "S-(f)-1": {agent: A1, subtask: 4, nth: 1}
+  "S-(f)-2": {agent: A1, subtask: 4, nth: 2}

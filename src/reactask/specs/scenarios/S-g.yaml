@@ -26,3 +26,7 @@ expect:
   # A1 at O5, O5 at its target, the person holding it: A1 resumes leaving.
   cut:
     - {agent: A1, subtask: 5, features: [0, 0, 0, 0], cut_phase: 3}
+# The rows of Tables II-IV this case gives (reactask tables): the nth switch back to AM of an agent
+# (on a subtask); nth < 0 counts from the end.
+rows:
+  "S-(g)": {agent: A1, subtask: 5}

@@ -1,0 +1,154 @@
+"""Issue 4: Tables II-IV from simulation, the ablations of Sec. V.F, and the engine options
+behind them (the ablations and baselines are options of the pure core)."""
+
+import subprocess
+import sys
+
+import pytest
+
+from reactask.core import Engine, EngineOptions, Mode
+from reactask.eval.ablate import ablations, load_ablations
+from reactask.eval.runner import run_episode
+from reactask.eval.tables import paper_tables, pick
+from reactask.specs import find_scenario, find_task
+from reactask.specs.paper_tables import ROWS
+from reactask.specs.registry import scenario_names
+from reactask.specs.scenario import PaperRowRef
+
+
+@pytest.fixture(scope="module")
+def kin_tables():
+    return paper_tables("kinematic")
+
+
+def test_tables_have_every_row_of_the_paper_in_its_order(kin_tables):
+    assert [r["case"] for r in kin_tables["rows"]] == [p.case for p in ROWS]
+    for r in kin_tables["rows"]:
+        assert set(r["omega_h"]) == {"1", "2", "3"} and len(r["phases"]) == 3
+        assert len(r["features"]) == 4 and all(v in (0, 1) for v in r["features"])
+
+
+def test_tables_compute_the_cut_points_from_what_was_observed(kin_tables):
+    # S-(c) is the case where the matrices disagree: Ω_H^1 and Ω_H^2 continue (j = 2), only
+    # Ω_H^3, which sees f4, takes O3 back (j = 1)
+    sc = next(r for r in kin_tables["rows"] if r["case"] == "S-(c)")
+    assert sc["features"] == [1, 0, 1, 1]
+    assert sc["omega_h"] == {"1": [0, 1, 0], "2": [0, 1, 0], "3": [1, 0, 0]}
+    assert sc["phases"] == [2, 2, 1] and sc["matches_paper"]
+
+
+def test_a_row_is_the_switch_its_scenario_expects():
+    """Where a scenario asserts a cut (expect.cut) on the switch a table row refers to, the
+    row reports exactly that cut: rows and expectations cannot drift apart."""
+    checked = 0
+    for name in scenario_names():
+        sc = find_scenario(name)
+        spec = find_task(sc.task)
+        r = run_episode(spec, sc, max_time=120)
+        cuts = [s for s in r.mode_switches if s.to is Mode.AM and s.features is not None]
+        for ref in sc.rows:
+            sw = pick(cuts, ref)
+            assert sw is not None, (name, ref)
+            for want in sc.expect.cut:
+                if (want["agent"] == ref.agent and want.get("subtask") == sw.cut_subtask
+                        and tuple(want["features"]) == sw.features):
+                    assert sw.cut_phase == want["cut_phase"]
+                    checked += 1
+    assert checked >= 18
+
+
+def test_pick_counts_from_either_end():
+    class S:
+        def __init__(self, agent, sub, t):
+            self.agent, self.cut_subtask, self.time = agent, sub, t
+
+    sw = [S("A1", 1, 0.0), S("A2", 1, 1.0), S("A1", 1, 2.0), S("A1", 2, 3.0)]
+    assert pick(sw, PaperRowRef("x", "A1", 1, 1)).time == 0.0
+    assert pick(sw, PaperRowRef("x", "A1", 1, -1)).time == 2.0
+    assert pick(sw, PaperRowRef("x", "A1", None, -1)).time == 3.0
+    assert pick(sw, PaperRowRef("x", "A1", 1, 3)) is None
+
+
+def test_tables_cli_text_and_json():
+    p = subprocess.run([sys.executable, "-m", "reactask.cli.main", "tables"],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    for title in ("Table II", "Table III", "Table IV", "S-(e)-1", "A-(c)-A2", "P-(c)-2-A2"):
+        assert title in p.stdout
+    p = subprocess.run([sys.executable, "-m", "reactask.cli.main", "tables", "--world", "moon"],
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2 and "kinematic or mujoco" in p.stderr
+
+
+# -- ablations ---------------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def kin_ablations():
+    return ablations("kinematic")["ablations"]
+
+
+def test_ablation_setups_are_data_with_a_method_side():
+    setups = load_ablations()
+    assert set(setups) == {"collaboration", "environmental-features", "mode-trigger"}
+    for s in setups.values():
+        assert "with" in s["variants"] and any(v.startswith("without") for v in s["variants"])
+
+
+def test_the_method_side_of_every_ablation_succeeds_safely(kin_ablations):
+    for name, ab in kin_ablations.items():
+        for v, side in ab.items():
+            if isinstance(side, dict) and v.startswith("with") and not v.startswith("without"):
+                assert side["success"] and side["contacts_while_human_moving"] == 0, (name, v)
+
+
+def test_without_collaboration_vectors_the_packing_case_stalls(kin_ablations):
+    side = kin_ablations["collaboration"]["without"]
+    assert not side["success"] and side["stuck"]
+    # ... because A2 lets c1 go before A1 has placed c2: f1 = 0 at its first cut
+    assert side["cuts"] != kin_ablations["collaboration"]["with"]["cuts"]
+
+
+def test_a_safety_only_trigger_stalls_while_the_person_helps(kin_ablations):
+    side = kin_ablations["mode-trigger"]["without"]
+    assert not side["success"] and side["stuck"]
+    assert sum(side["idle_time"].values()) > 3 * sum(
+        kin_ablations["mode-trigger"]["with"]["idle_time"].values())
+
+
+def test_no_trigger_hits_the_moving_person(kin_ablations):
+    assert kin_ablations["mode-trigger"]["without-trigger"]["contacts_while_human_moving"] >= 1
+    assert kin_ablations["mode-trigger"]["with-fig13"]["contacts_while_human_moving"] == 0
+
+
+@pytest.mark.slow
+def test_too_few_features_fail_s_c_in_physics():
+    """Fig. 12 in MuJoCo: with Ω_H^1 (or Ω_H^2) A1 carries O3 on to O1 and the moved O2; the
+    task does not complete. The kinematic world cannot show it (nothing balances there)."""
+    pytest.importorskip("mujoco")
+    ab = ablations("mujoco", only=["environmental-features"])["ablations"]
+    ef = ab["environmental-features"]
+    assert ef["with"]["success"]
+    assert not ef["without"]["success"] and not ef["without-f4"]["success"]
+
+
+# -- the engine options themselves -------------------------------------------------------------
+
+def test_engine_options_are_validated():
+    with pytest.raises(ValueError, match="trigger must be one of"):
+        EngineOptions(trigger="sometimes")
+
+
+def _modes(spec, sc, options):
+    r = run_episode(spec, sc, engine=Engine(spec, options), max_time=90)
+    return r, [(s.agent, s.to, s.reason) for s in r.mode_switches]
+
+
+def test_no_trigger_never_stops_and_presence_stops_for_a_still_person():
+    sc = find_scenario("S-g")  # the person holds O5 still while A1 works
+    spec = find_task(sc.task)
+    _, none = _modes(spec, sc, EngineOptions(trigger="none"))
+    assert none == []
+    r, pres = _modes(spec, sc, EngineOptions(trigger="presence", cut_points=False))
+    assert pres and all(reason in ("human-moving", "resume") for _, _, reason in pres)
+    # stop-on-human resumes the interrupted phase: no cut-point is ever computed
+    assert all(s.features is None for s in r.mode_switches)
