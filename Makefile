@@ -26,7 +26,8 @@ demo: setup
 	mkdir -p out
 	$(BIN)/reactask run stacking --png out/stacking-am.png
 	$(BIN)/reactask run stacking --scenario S-c --png out/stacking-S-c.png
-	@echo "charts: out/stacking-am.png out/stacking-S-c.png"
+	$(BIN)/reactask report --out out/report --episodes 20
+	@echo "charts: out/stacking-am.png out/stacking-S-c.png; report: out/report/index.html"
 
 bench: setup
 	$(BIN)/reactask bench

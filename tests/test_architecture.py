@@ -14,10 +14,15 @@ ALLOWED = {
     "core": set(),
     "specs": {"core"},
     "worlds": {"core", "specs"},
-    "eval": {"core", "specs", "worlds", "baselines"},
+    "eval": {"core", "specs", "worlds", "baselines", "deploy", "record"},
     "baselines": {"core"},
     "viz": set(),
-    "cli": {"core", "specs", "worlds", "eval", "viz", "baselines"},
+    # adapters to the outside: the wire schema and Zenoh node, logs and live view, perception
+    "deploy": {"core", "specs", "worlds", "record"},
+    "record": {"core", "specs", "deploy"},
+    "perception": {"core"},
+    "cli": {"core", "specs", "worlds", "eval", "viz", "baselines", "deploy", "record",
+            "perception"},
 }
 CORE_THIRD_PARTY = {"numpy"}
 STDLIB_OK = {"__future__", "copy", "dataclasses", "enum", "itertools", "math", "re", "typing",

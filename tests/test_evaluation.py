@@ -152,3 +152,59 @@ def test_no_trigger_never_stops_and_presence_stops_for_a_still_person():
     assert pres and all(reason in ("human-moving", "resume") for _, _, reason in pres)
     # stop-on-human resumes the interrupted phase: no cut-point is ever computed
     assert all(s.features is None for s in r.mode_switches)
+
+
+# -- N16: out-of-order redo --------------------------------------------------------------------
+
+_MOVE_AWAY = {
+    # YL taken off the bar once A2 is past its placement: A1 re-places it, then waited forever
+    # in its leave for A2 to be home again
+    "assembly": {"when": {"agent": "A2", "subtask": 2, "phase": "approach"},
+                 "actions": ["enter", {"move": "YL"}, {"grasp": "YL"}, {"move": [-0.10, 0.0, 0.08]},
+                             {"move": [-0.30, 0.22, 0.08]}, {"move": [-0.30, 0.22, 0.0165]},
+                             "release", "exit"]},
+    # c1 taken out of the box after A2 had fixed it: A1 re-places c1 and holds it for A2, who
+    # waited at c2 for A1
+    "packing": {"when": {"agent": "A2", "subtask": 2, "phase": "approach"},
+                "actions": ["enter", {"move": "c1"}, {"grasp": "c1"}, {"move": [0.0, 0.02, 0.07]},
+                            {"move": [-0.34, 0.24, 0.07]}, {"move": [-0.34, 0.24, 0.01]},
+                            "release", "exit"]},
+}
+
+
+@pytest.mark.parametrize("task", sorted(_MOVE_AWAY))
+def test_out_of_order_redo_does_not_deadlock(task):
+    from reactask.specs.scenario import scenario_from_data
+
+    sc = scenario_from_data({"name": f"move-away-{task}", "task": task,
+                             "steps": [_MOVE_AWAY[task]]})
+    spec = find_task(task)
+    r = run_episode(spec, sc, max_time=90)
+    assert r.success, r.failure
+    # Packing is mended by the re-opened fix alone (A2 comes back to c1); assembly's wait is a
+    # leave gate on A2 being home, which only the stall release ends: without it (a release
+    # time longer than the run) it deadlocks.
+    import dataclasses
+
+    slow = dataclasses.replace(spec, trigger=dataclasses.replace(spec.trigger,
+                                                                 stall_release=1000.0))
+    r2 = run_episode(slow, sc, max_time=60)
+    if task == "assembly":
+        assert not r2.success and r2.metrics["stuck"]
+    else:
+        assert r2.success
+
+
+def test_stall_release_never_fires_in_the_cases():
+    """In the nominal flow of every task and case some robot is always moving: the release
+    must never be what finishes a shipped case."""
+    import dataclasses
+
+    for name in scenario_names():
+        sc = find_scenario(name)
+        spec = find_task(sc.task)
+        never = dataclasses.replace(spec, trigger=dataclasses.replace(spec.trigger,
+                                                                      stall_release=1000.0))
+        a = run_episode(spec, sc, max_time=120)
+        b = run_episode(never, sc, max_time=120)
+        assert a.to_json()["timeline"] == b.to_json()["timeline"], name

@@ -238,6 +238,15 @@ def run(
                                          "rounded to a whole number of control ticks."),
     size: str = typer.Option("640x480", help="Frame size for --video/--frames, WIDTHxHEIGHT."),
     overlay: bool = typer.Option(True, help="Print the simulated time on each frame."),
+    mcap: Optional[Path] = typer.Option(
+        None, "--mcap", help="Record the run to this MCAP file (observations, decisions, "
+                             "modes, monitor, features, 3-D scene), to open in Foxglove or "
+                             "check with reactask replay."),
+    foxglove: bool = typer.Option(
+        False, "--foxglove", help="Serve the run live to Foxglove over WebSocket on "
+                                  "127.0.0.1, paced to real time."),
+    foxglove_port: int = typer.Option(8765, "--foxglove-port",
+                                      help="Port of the --foxglove server (0: any free one)."),
 ) -> None:
     """Run a task, alone or with a scripted person, and report its timeline.
 
@@ -302,6 +311,9 @@ def run(
             raise UserError(f"cannot write {video if video is not None else frames}: {e}"
                             ) from None
     on_tick = recorder.on_tick if recorder is not None else None
+    log, on_step = _open_log(spec, mcap, foxglove, foxglove_port,
+                             {"command": "run", "scenario": sc.name if sc else None,
+                              "world": world, "dt": dt, "seed": seed, "hand_noise": hand_noise})
 
     def status_line(t: float) -> str:
         line = f"simulated {t:6.1f} s"
@@ -311,16 +323,22 @@ def run(
     try:
         if quiet:
             result = run_episode(spec, sc, dt=dt, max_time=max_time, seed=seed,
-                                 hand_noise=hand_noise, world=world_obj, on_tick=on_tick)
+                                 hand_noise=hand_noise, world=world_obj, on_tick=on_tick,
+                                 on_step=on_step)
         else:
             with err.status("rendering…" if recorder is not None else "running…") as status:
                 result = run_episode(spec, sc, dt=dt, max_time=max_time, seed=seed,
                                      hand_noise=hand_noise, world=world_obj, on_tick=on_tick,
+                                     on_step=on_step,
                                      progress=lambda t: status.update(status_line(t)))
     finally:
         if recorder is not None:
             recorder.close()
+        if log is not None:
+            log.close()
     data = result.to_json()
+    if mcap is not None:
+        data["mcap"] = str(mcap)
     if recorder is not None:
         data["video"] = str(video) if video is not None else None
         data["frames"] = str(frames) if frames is not None else None
@@ -346,6 +364,9 @@ def run(
             out.print(f"[red]{result.failure}[/red]")
         if png is not None:
             out.print(f"chart: {png}")
+        if mcap is not None:
+            out.print(f"log: {mcap} ({result.ticks} ticks; open it in Foxglove, check it with "
+                      f"reactask replay)", highlight=False, markup=False)
         if recorder is not None:
             how = (f"{recorder.frames_written} frames, {recorder.width}x{recorder.height} at "
                    f"{recorder.fps:.3g} fps from camera {recorder.camera}")
@@ -357,11 +378,118 @@ def run(
         raise typer.Exit(2)
 
 
+def _open_log(spec: Any, mcap: Optional[Path], live: bool, port: int,
+              meta: dict[str, Any]) -> tuple[Any, Any]:
+    """The Foxglove log/live view of ``run --mcap/--foxglove`` and its on_step (or None, None).
+    The live view paces the run to real time so that one can watch it."""
+    if mcap is None and not live:
+        return None, None
+    if live and not 0 <= port <= 65535:
+        raise typer.BadParameter(f"expected a port 0-65535, got {port}",
+                                 param_hint="'--foxglove-port'")
+    try:
+        from ..record import Recording
+
+        log = Recording(spec, mcap=mcap, port=port if live else None, meta=meta)
+    except ImportError as e:
+        raise UserError(f"--mcap and --foxglove need the deploy extra (pip install "
+                        f"'reactask[deploy]'): {e}") from None
+    except OSError as e:
+        raise UserError(str(e)) from None
+    if not live:
+        return log, log.tick
+    import time
+
+    err.print(f"foxglove: live view on {log.url} (in Foxglove: Open connection → Foxglove "
+              f"WebSocket → {log.url})", highlight=False, markup=False)
+    clock: dict[str, float] = {}
+
+    def on_step(obs: Any, tick: Any, engine: Any) -> None:
+        log.tick(obs, tick, engine)
+        if not clock:
+            clock["wall"], clock["sim"] = time.monotonic(), obs.time
+        ahead = (obs.time - clock["sim"]) - (time.monotonic() - clock["wall"])
+        if ahead > 0:
+            time.sleep(ahead)
+
+    return log, on_step
+
+
+def _check_world(world: str) -> None:
+    if world not in ("kinematic", "mujoco"):
+        raise typer.BadParameter(f"kinematic or mujoco, got {world!r}", param_hint="'--world'")
+    if world == "mujoco":
+        try:
+            import mink  # noqa: F401
+            import mujoco  # noqa: F401
+        except ImportError as e:
+            raise UserError(f"--world mujoco needs the sim extra (pip install "
+                            f"'reactask[sim]'): {e}") from None
+
+
+@app.command()
+def tables(
+    world: str = typer.Option("kinematic", help="kinematic (default) or mujoco."),
+    json_: bool = typer.Option(False, "--json", help="Print JSON."),
+) -> None:
+    """Tables II-IV regenerated: each case's scenario is run, the features f observed at its
+    switch back to AM go through Ω_H^1..Ω_H^3, and each row is set beside the paper's."""
+    from ..eval.tables import format_tables, paper_tables
+
+    _check_world(world)
+    if json_ or not err.is_terminal:
+        data = paper_tables(world)
+    else:
+        with err.status("running the cases…") as status:
+            data = paper_tables(world, progress=lambda n: status.update(f"running {n}…"))
+    if json_:
+        _emit(data)
+    else:
+        out.print(format_tables(data), highlight=False)
+
+
+@app.command()
+def ablate(
+    world: str = typer.Option("kinematic", help="kinematic (default) or mujoco."),
+    only: Optional[str] = typer.Option(None, help="Comma-separated ablations: collaboration, "
+                                                  "environmental-features, mode-trigger."),
+    json_: bool = typer.Option(False, "--json", help="Print JSON."),
+) -> None:
+    """The ablations of Sec. V.F: the method with and without r̄ (Fig. 11), with Ω_H^1/Ω_H^2
+    (Fig. 12), with a safety-only trigger (Fig. 14) and with no trigger (Fig. 13). Each side
+    is a run; its success and contacts are measured, not declared."""
+    from ..eval.ablate import ablations, format_ablations, load_ablations
+
+    _check_world(world)
+    names = None
+    if only:
+        names = [n.strip() for n in only.split(",") if n.strip()]
+        known = list(load_ablations())
+        bad = [n for n in names if n not in known]
+        if bad:
+            raise UserError(f"unknown ablation {bad[0]!r}; ablations are {', '.join(known)}")
+    if json_ or not err.is_terminal:
+        data = ablations(world, only=names)
+    else:
+        with err.status("running…") as status:
+            data = ablations(world, only=names, progress=lambda n: status.update(f"{n}…"))
+    if json_:
+        for ab in data["ablations"].values():
+            for side in ab.values():
+                if isinstance(side, dict):
+                    side.pop("result", None)  # the timelines are for charts (reactask report)
+        _emit(data)
+    else:
+        out.print(format_ablations(data), highlight=False)
+
+
 @app.command()
 def bench(
     json_: bool = typer.Option(False, "--json", help="Print JSON."),
     repeats: int = typer.Option(5, help="Replays of each recorded episode."),
     quick: bool = typer.Option(False, help="A short run (scaling up to 100 robots)."),
+    deploy: bool = typer.Option(False, "--deploy", help="Also the Zenoh node's latency at "
+                                "1 kHz over loopback, two processes (a minute more)."),
 ) -> None:
     """Median engine step per paper task, against a py_trees tree, and a scaling series."""
     from ..eval.bench import format_bench, run_bench
@@ -369,15 +497,335 @@ def bench(
     scaling = ((1, 10), (10, 10), (100, 10)) if quick else ((1, 10), (10, 10), (100, 10),
                                                              (1000, 10))
     if json_ or not err.is_terminal:
-        result = run_bench(repeats=repeats, scaling=scaling)
+        result = run_bench(repeats=repeats, scaling=scaling, deploy=deploy)
     else:
         with err.status("benchmarking…") as status:
-            result = run_bench(repeats=repeats, scaling=scaling,
+            result = run_bench(repeats=repeats, scaling=scaling, deploy=deploy,
                                progress=lambda msg: status.update(msg))
     if json_:
         _emit(result)
     else:
         out.print(format_bench(result), highlight=False)
+
+
+@app.command()
+def report(
+    out_dir: Path = typer.Option(..., "--out", help="Folder for index.html and its PNGs."),
+    world: str = typer.Option("kinematic", help="The world to run in: kinematic (default) or "
+                                                "mujoco (physics; needs the sim extra)."),
+    cases: Optional[str] = typer.Option(None, "--cases", help="Comma-separated interaction "
+                                        "cases, e.g. S-a,S-c (default: all 13)."),
+    episodes: int = typer.Option(50, "--episodes", help="Monte-Carlo episodes per task and "
+                                 "method (0 skips the comparison)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the Monte-Carlo episodes."),
+    json_: bool = typer.Option(False, "--json", help="Print {index, figures} as JSON."),
+) -> None:
+    """Write one HTML page (index.html with its PNG figures) to read in a browser: each case's
+    task progress monitor and features λ1-λ3, Tables II-IV, the ablations and the Monte-Carlo
+    comparison."""
+    import importlib
+    import inspect
+
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from ..eval.features import case_data
+    from ..specs import find_scenario, scenario_names, task_names
+    from ..viz.report import render_report
+
+    if world not in ("kinematic", "mujoco"):
+        raise UserError(f"unknown world {world!r}; available: kinematic, mujoco")
+    if episodes < 0:
+        raise UserError(f"--episodes must be 0 or more, got {episodes}")
+    names = ([c.strip() for c in cases.split(",") if c.strip()] if cases is not None
+             else [n for t in task_names() for n in scenario_names(t)])  # the paper's order
+    if not names:
+        raise UserError("--cases names no case; shipped cases are "
+                        + ", ".join(scenario_names()))
+    scs = [find_scenario(n) for n in names]  # an unknown name is a SpecError: exit 1
+    tasks_ = [t for t in task_names() if any(sc.task == t for sc in scs)]
+    missing: dict[str, str] = {}
+
+    def optional(section: str, module: str, fn: str, *args: Any, **kw: Any) -> Any:
+        """Call reactask.eval.<module>.<fn> if it is there; else note why on the page."""
+        try:
+            f = getattr(importlib.import_module(f"reactask.eval.{module}"), fn)
+        except (ImportError, AttributeError) as e:
+            missing[section] = f"reactask.eval.{module}.{fn} is not importable: {e}"
+            return None
+        params = inspect.signature(f).parameters
+        try:
+            return f(*args, **{k: v for k, v in kw.items() if k in params})
+        except Exception as e:  # noqa: BLE001 (a producer's failure must not lose the page)
+            missing[section] = f"reactask.eval.{module}.{fn} failed: {type(e).__name__}: {e}"
+            err.print(Text(f"warning: {missing[section]}", style="yellow"), highlight=False)
+            return None
+
+    steps = len(scs) + 2 + (len(tasks_) if episodes else 0) + 1
+    with Progress(TextColumn("{task.description:<34}"), BarColumn(), TextColumn(
+            "{task.completed}/{task.total}"), TimeElapsedColumn(), console=err,
+            transient=True, disable=not err.is_terminal) as bar:
+        job = bar.add_task("report", total=steps)
+
+        def step(what: str) -> None:
+            bar.update(job, description=what)
+
+        case_list = []
+        for sc in scs:
+            step(f"case {sc.name}")
+            try:
+                case_list.append(case_data(sc.name, world=world))
+            except ImportError as e:
+                raise UserError(f"the {world} world is not available: {e}") from None
+            bar.advance(job)
+        step("tables II-IV")
+        tables = optional("tables", "tables", "paper_tables", world=world, cases=names)
+        bar.advance(job)
+        step("ablations")
+        ablations = optional("ablations", "ablate", "ablations", world=world)
+        bar.advance(job)
+        mc: dict[str, Any] | None = {}
+        if not episodes:
+            missing["montecarlo"] = "--episodes 0"
+            mc = None
+        for t in tasks_ if episodes else ():
+            step(f"Monte-Carlo {t} ({episodes} episodes)")
+            r = optional("montecarlo", "montecarlo", "montecarlo", t, episodes, seed,
+                         world=world)
+            bar.advance(job)
+            if r is None:
+                mc = None
+                break
+            mc[t] = r
+        if mc is not None and not mc:
+            mc = None
+        step("writing the page")
+        index, figures = render_report(out_dir, cases=case_list, tables=tables,
+                                       ablations=ablations, montecarlo=mc, world=world,
+                                       missing=missing)
+        bar.advance(job)
+    if json_:
+        _emit({"index": str(index), "figures": [str(f) for f in figures],
+               "missing": missing})
+        return
+    sys.stdout.write(f"report: {index} ({len(figures)} figures)\n")
+    for section, why in missing.items():
+        sys.stdout.write(f"  {section}: not available ({why})\n")
+
+
+@app.command()
+def replay(
+    file: Path = typer.Argument(..., help="An MCAP log written by reactask run --mcap."),
+    json_: bool = typer.Option(False, "--json", help="Print the result as JSON."),
+) -> None:
+    """Replay a log through a fresh engine (the task and engine options come from the log) and
+    compare every decision with the recorded one. Exit 0 when all agree, 2 when some differ."""
+    from ..record.replay import ReplayError, replay as replay_log
+
+    try:
+        result = replay_log(file)
+    except ReplayError as e:
+        raise UserError(str(e)) from None
+    diffs = result["differences"]
+    if json_:
+        _emit(result)
+    else:
+        source = result["spec_source"] or "from the log"
+        out.print(f"replayed {result['ticks']} ticks of task {result['task']} "
+                  f"({', '.join(result['agents'])}; spec {source}): "
+                  + ("no differences" if not diffs else f"{len(diffs)} differences"),
+                  highlight=False, markup=False)
+        for d in diffs[:20]:
+            t = f"t={d['time']:.4f} s" if isinstance(d["time"], (int, float)) else "t=?"
+            out.print(f"  tick {d['tick']} {t} {d['agent'] or '-'} {d['field']}: recorded "
+                      f"{json.dumps(d['recorded'])}, replayed {json.dumps(d['replayed'])}",
+                      highlight=False, markup=False)
+        if len(diffs) > 20:
+            out.print(f"  … {len(diffs) - 20} more (--json lists them all)", highlight=False,
+                      markup=False)
+    if diffs:
+        raise typer.Exit(2)
+
+
+@app.command()
+def serve(
+    spec: str = typer.Argument(..., help="A shipped task name or a spec file."),
+    cell: str = typer.Option(..., "--cell", help="The cell's name: its keys are "
+                                                 "reactask/<cell>/..."),
+    config: Optional[Path] = typer.Option(
+        None, "--config", help="A Zenoh JSON5 configuration file (default: router mode, "
+                               "listening on tcp/127.0.0.1:PORT only, multicast scouting off)."),
+    port: int = typer.Option(7447, "--port", help="Loopback port to listen on (without "
+                                                  "--config)."),
+    max_age: float = typer.Option(0.2, "--max-age", help="Seconds without a fresh observation "
+                                  "before every robot is stopped (HM)."),
+    mcap: Optional[Path] = typer.Option(None, "--mcap", help="Record every tick to this MCAP "
+                                        "file."),
+    foxglove: bool = typer.Option(False, "--foxglove", help="Serve a Foxglove live view "
+                                  "(ws://127.0.0.1:8765)."),
+    duration: float = typer.Option(0.0, "--duration", help="Seconds to serve (0: until "
+                                   "Ctrl-C)."),
+    json_: bool = typer.Option(False, "--json", help="Print the final status as JSON."),
+) -> None:
+    """Serve a task's engine for one cell over Zenoh: observations in, one decision per robot
+    out, a watchdog that stops every robot when the observations stop (docs/deploy.md)."""
+    import signal
+
+    try:
+        from ..deploy.node import ReactaskNode
+        from ..deploy.session import DeployError, listen_endpoints, loopback_config
+    except ImportError as e:
+        raise UserError(f"serve needs the deploy extra (pip install 'reactask[deploy]'): {e}"
+                        ) from None
+    task_spec = _task(spec)
+    if not max_age > 0:
+        raise UserError(f"--max-age must be a positive number of seconds, got {max_age}")
+    if not duration >= 0:
+        raise UserError(f"--duration must be 0 (until Ctrl-C) or more, got {duration}")
+    if config is not None and not config.is_file():
+        raise UserError(f"no Zenoh configuration file {config}")
+    recorders: list[Any] = []
+
+    def close_recorders() -> None:
+        for r in recorders:
+            try:
+                r.close()
+            except Exception:  # noqa: BLE001 - closing on the way out of an error
+                pass
+
+    if mcap is not None or foxglove:
+        try:
+            from ..record import LiveView, McapRecorder
+        except ImportError as e:
+            raise UserError(f"--mcap/--foxglove need reactask.record and the deploy extra: {e}"
+                            ) from None
+        try:
+            if mcap is not None:
+                recorders.append(McapRecorder(task_spec, mcap))
+            if foxglove:
+                recorders.append(LiveView(task_spec))
+        except Exception as e:  # noqa: BLE001 - a path that cannot be written, a port in use
+            close_recorders()
+            raise UserError(f"cannot start the recorder: {e}") from None
+    try:
+        cfg = config if config is not None else loopback_config(port, listen=True)
+        node = ReactaskNode(task_spec, cell, config=cfg, max_age=max_age, recorders=recorders)
+    except (DeployError, ValueError) as e:
+        close_recorders()
+        raise UserError(str(e)) from None
+    p = node.prefix
+    info = sys.stderr if json_ else sys.stdout
+    info.write(f"reactask serve: task {task_spec.name}, cell {cell}, robots "
+               f"{', '.join(node.robots)}\n"
+               f"  listening on {', '.join(listen_endpoints(cfg)) or '(no endpoint)'}\n"
+               f"  keys {p}/observation (in); {p}/decision/<robot>, {p}/modes, {p}/monitor "
+               f"(out); {p}/status (query)\n"
+               f"  every robot stops (HM) after {max_age:g} s without a fresh observation\n")
+    if mcap is not None:
+        info.write(f"  recording to {mcap}\n")
+    info.flush()
+
+    def on_term(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, on_term)
+    try:
+        node.run(duration)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        status = node.status()
+        node.close()
+    if json_:
+        _emit(status)
+        return
+    sys.stdout.write(f"served {status['ticks']} ticks in {status['uptime_s']:.1f} s: "
+                     f"{status['received']} observations received, {status['rejected']} "
+                     f"rejected, {status['stale_stops']} watchdog stop rounds, "
+                     f"{status['restarts']} publisher restarts\n")
+    for why, n in status["reasons"].items():
+        sys.stdout.write(f"  rejected {n}: {why}\n")
+    if status["recorder_errors"]:
+        sys.stdout.write(f"  recorder errors: {status['recorder_errors']}\n")
+
+
+@app.command()
+def montecarlo(
+    task: str = typer.Argument(..., help="A shipped task name or a spec file."),
+    episodes: int = typer.Option(100, "--episodes", "-n", help="Randomized episodes."),
+    seed: int = typer.Option(0, "--seed", help="Seed: episode e draws from (seed, e) only."),
+    world: str = typer.Option("kinematic", help="The world to run in: kinematic (default) or "
+                                                "mujoco (physics; needs the sim extra)."),
+    workers: Optional[int] = typer.Option(None, "--workers", "-j",
+                                          help="Processes (default: one per core; 1 runs "
+                                               "inline). The result does not depend on it."),
+    max_time: float = typer.Option(120.0, help="Simulated seconds before an episode fails."),
+    json_: bool = typer.Option(False, "--json", help="Print JSON."),
+) -> None:
+    """Randomized human interventions (take over, hand over, move away, add, hold, pass by)
+    against the baselines: the method, stop-on-human, no collaboration vectors, Ω_H^1."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from ..eval.montecarlo import METHODS
+    from ..eval.montecarlo import montecarlo as run_mc
+
+    if world not in ("kinematic", "mujoco"):
+        raise UserError(f"unknown world {world!r}; available: kinematic, mujoco")
+    if episodes < 1:
+        raise UserError(f"--episodes must be at least 1, got {episodes}")
+    if seed < 0:
+        raise UserError(f"--seed must be 0 or more, got {seed}")
+    if workers is not None and workers < 1:
+        raise UserError(f"--workers must be at least 1, got {workers}")
+    spec = _task(task)  # an unknown task is a SpecError: exit 1
+    if world == "mujoco":
+        try:
+            import reactask.worlds.mujoco.world  # noqa: F401
+        except ImportError as e:
+            raise UserError(f"the mujoco world needs the sim extra (pip install "
+                            f"'reactask[sim]'): {e}") from None
+    with Progress(TextColumn(f"Monte-Carlo {spec.name}"), BarColumn(),
+                  TextColumn("{task.completed}/{task.total} episodes"), TimeElapsedColumn(),
+                  console=err, transient=True, disable=not err.is_terminal) as bar:
+        job = bar.add_task("episodes", total=episodes)
+        data = run_mc(task, episodes, seed, world=world, workers=workers, max_time=max_time,
+                      progress=lambda done, total: bar.update(job, completed=done))
+    if json_:
+        _emit(data)
+        return
+    t = Table("method", "success", "95% CI", "moving-hand contacts (ep.)", "idle s",
+              "cycle s", "stuck", "toppled", "dropped",
+              title=f"{data['task']}: {episodes} randomized episodes, seed {seed}, "
+                    f"{world} world")
+    for name in METHODS:
+        m = data.get(name)
+        if m is None:
+            continue
+        lo, hi = m["success_ci95"]
+        t.add_row(name, f"{m['successes']}/{episodes}", f"{100 * lo:.0f}-{100 * hi:.0f}%",
+                  f"{m['contacts_while_human_moving']} "
+                  f"({m['episodes_with_contact_while_moving']})",
+                  f"{m['mean_idle_s']:.1f}",
+                  "-" if m["mean_cycle_s"] is None else f"{m['mean_cycle_s']:.1f}",
+                  str(m["stuck"]), str(m["toppled"]), str(m["dropped"]))
+    out.print(t)
+    kinds = list(data["interventions"])
+    k = Table("method", *[f"{kd} ({data['interventions'][kd]})" for kd in kinds],
+              title="success rate by intervention kind (episodes)")
+    for name in METHODS:
+        if name in data:
+            k.add_row(name, *[f"{100 * data[name]['by_kind'][kd]:.0f}%" for kd in kinds])
+    out.print(k)
+    fails = data["failures"]
+    if fails:
+        out.print(Text(f"{len(fails)} failed episodes of the method (--json lists them with "
+                       f"their scenarios):", style="yellow"))
+        for f in fails[:10]:
+            out.print(Text(f"  episode {f['episode']} {f['kind']}: "
+                           f"{f['scenario']['description']} -- {f['failure']}"),
+                      highlight=False)
+        if len(fails) > 10:
+            out.print(f"  … and {len(fails) - 10} more")
 
 
 def main() -> None:

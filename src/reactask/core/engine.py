@@ -80,6 +80,9 @@ class RobotState:
     hm_last_contrib: float = -_INF
     cut: Cut | None = None
     waiting: bool = False  # the last decision in AM was a wait
+    # waits on r̄ given up because every robot waited on another (N16): ("gate", i) for the
+    # start gate after subtask i, else (i, j); kept until the next subtask or cut-point
+    released: set = field(default_factory=set)
 
 
 @dataclass
@@ -93,6 +96,7 @@ class EngineState:
     seen: set[int] = field(default_factory=set)  # objects that have been present
     time: float = -_INF
     ticks: int = 0
+    stalled_since: float | None = None  # every robot waiting on r̄, nobody in the cell (N16)
 
 
 class Engine:
@@ -250,7 +254,41 @@ class Engine:
         switches: list[ModeSwitch] = []
         decisions = tuple(self._robot(k, ctx, t, moving, present, bad, switches)
                           for k in range(m.n_robots))
+        if m.n_robots > 1:
+            self._stall(decisions, t, present or moving or bool(bad))
         return Tick(decisions, tuple(switches))
+
+    def _stall(self, decisions: tuple[Decision, ...], t: float, busy: bool) -> None:
+        """N16: robots that all wait on each other's r̄ wait forever. When nobody is in the
+        cell and every robot has stood in an r̄ wait (or is done) for ``trigger.stall_release``
+        seconds, each waiting robot gives up the wait it is in, once.
+
+        This only happens after a subtask was redone out of the sequence the r̄ were written
+        for (an object taken from its target after its partners had moved on): in the
+        nominal flow some robot is always moving."""
+        s = self.state
+        waiting = False
+        for d in decisions:
+            if d.mode is not Mode.AM or (not d.waiting and d.reason != "done"):
+                s.stalled_since = None
+                return
+            if d.waiting:
+                if d.reason:  # e.g. waiting for an earlier cut-point: not an r̄ wait
+                    s.stalled_since = None
+                    return
+                waiting = True
+        if busy or not waiting:
+            s.stalled_since = None
+            return
+        if s.stalled_since is None:
+            s.stalled_since = t
+            return
+        if t - s.stalled_since < self._trig.stall_release:
+            return
+        s.stalled_since = None
+        for rs, d in zip(s.robots, decisions):
+            if d.waiting:
+                rs.released.add(("gate", rs.i) if rs.between else (rs.i, rs.j))
 
     def _bad_rows(self, pos: np.ndarray, P: list, valid: np.ndarray | None) -> frozenset | set:
         """Rows that are invalid or not finite. Small tasks scan the Python lists (cheaper than
@@ -365,6 +403,7 @@ class Engine:
                    ) -> ModeSwitch:
         """HM -> AM: the cut-point j_k^* and the next subtask i_k^* (Eq. 11-13, Table I)."""
         rs.mode = Mode.AM
+        rs.released.clear()
         if rs.between or not self.options.cut_points:
             return ModeSwitch(cr.name, t, Mode.AM, "resume")
         i = rs.i
@@ -431,6 +470,10 @@ class Engine:
             if self._silenced(k, rs, st, ctx):
                 prev = False
                 continue
+            if st.i in completed and math.dist(ctx.P[o], st.target_now(ctx)) > self._tol.target:
+                # The geometry re-opens a finished subtask, and it stays open until its
+                # manipulation ends again: r̄ counts again once the object is back (N16).
+                completed.discard(st.i)
             pending = self._pending(st, ctx, completed)
             if pending and not prev:
                 return st.i
@@ -494,11 +537,12 @@ class Engine:
                     return Decision(cr.name, Mode.AM, None, None, False, home, False, "done")
                 rs.idle = False
                 gate = cr.start if nxt == 1 else cr.subtasks[nxt - 2].rbar[2]
-                if gate is not None and gate(ctx):
+                if gate is not None and gate(ctx) and ("gate", c) not in rs.released:
                     rs.grip = False
                     rs.j = 3
                     return Decision(cr.name, Mode.AM, c, Phase.LEAVE, True, home, False)
                 rs.i, rs.between, rs.withdraw = nxt, False, False
+                rs.released.clear()
                 # The sequence has moved on: what r̄ asked of the subtasks before this one no
                 # longer re-opens them (only their geometry can), N3.
                 rs.completed.update(range(1, nxt))
@@ -530,7 +574,7 @@ class Engine:
                 eng = st.engage(ctx)
                 r1 = dist(x, eng) > tol.engage
                 rb = st.rbar[0]
-                rb1 = rb is not None and rb(ctx)
+                rb1 = rb is not None and rb(ctx) and (rs.i, 1) not in rs.released
                 if not r1 and not rb1:
                     rs.grasp[rs.i] = (tuple(P[st.obj]), tuple(x))
                     self._set(rs, 2, t)
@@ -547,13 +591,13 @@ class Engine:
             if j == 2:
                 r1 = dist(x, st.engage(ctx)) > ENGAGE_HYSTERESIS * tol.engage
                 rb = st.rbar[0]
-                if r1 or (rb is not None and rb(ctx)):
+                if r1 or (rb is not None and rb(ctx) and (rs.i, 1) not in rs.released):
                     # Ω_22 closed again: the robot lost the object (Eq. 6 without the latch).
                     self._set(rs, 1, t)
                     continue
                 r2 = dist(P[st.obj], st.target_now(ctx)) > tol.target
                 rb = st.rbar[1]
-                rb2 = rb is not None and rb(ctx)
+                rb2 = rb is not None and rb(ctx) and (rs.i, 2) not in rs.released
                 if not r2 and not rb2:
                     rs.completed.add(rs.i)
                     self._set(rs, 3, t)
@@ -568,7 +612,7 @@ class Engine:
             # j == 3
             r3 = dist(x, st.home) > tol.home
             rb = st.rbar[2]
-            rb3 = rb is not None and rb(ctx)
+            rb3 = rb is not None and rb(ctx) and (rs.i, 3) not in rs.released
             if not r3 and not rb3:
                 rs.between = True
                 rs.withdraw = False

@@ -117,10 +117,13 @@ class TriggerParams:
     tau_fast: float = 0.08  # s
     tau_slow: float = 0.32  # s
     max_pose_age: float = 0.5  # s: an older human pose is unknown, i.e. moving
+    # s: robots that all wait on one another's r̄ with nobody in the cell give their waits up
+    # after this long (paper-notes N16)
+    stall_release: float = 2.0
 
     def __post_init__(self) -> None:
         for name in ("speed_on", "speed_off", "settle", "rate_eps", "tau_fast", "tau_slow",
-                     "max_pose_age"):
+                     "max_pose_age", "stall_release"):
             object.__setattr__(self, name, _positive(f"trigger.{name}", getattr(self, name)))
         if self.speed_off > self.speed_on:
             raise SpecError("trigger.speed_off", "must not exceed trigger.speed_on")

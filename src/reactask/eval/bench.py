@@ -5,7 +5,9 @@ Targets (from the issue):
 * ≤ 20 µs a step (``Engine.step``) on each of the paper's tasks (stacking, assembly, packing);
 * ≥ 10× faster than the same logic as a py_trees behaviour tree
   (:mod:`reactask.baselines.pytrees_tree`) on the same observations;
-* ≤ 5 ms a step at 1000 robots × 10 subtasks.
+* ≤ 5 ms a step at 1000 robots × 10 subtasks;
+* over Zenoh (issue 5, :func:`deploy_bench`, only with ``run_bench(deploy=True)`` /
+  ``reactask bench --deploy``): observation → decision p99 ≤ 2 ms at 1 kHz, no drops.
 
 Timings depend on the machine, so nothing here asserts them: the tests check that the benchmark
 runs and returns well-formed numbers, and :func:`format_bench` prints PASS/MISS against the
@@ -226,12 +228,13 @@ def machine_info() -> dict[str, Any]:
 def run_bench(*, repeats: int = 5,
               scaling: Sequence[tuple[int, int]] = DEFAULT_SCALING,
               progress: Callable[[str], None] | None = None,
-              physics: bool = True) -> dict[str, Any]:
+              physics: bool = True, deploy: bool = False) -> dict[str, Any]:
     """Run the benchmark (see the module docstring); all times are median µs per step.
 
     Returns ``{"machine": {...}, "tasks": {name: {"step_us", "py_trees_us", "ticks"}},
     "scaling": [{"robots", "subtasks", "step_us"}, ...], "physics": {name: {"sim_s",
-    "wall_s", "realtime_factor"}}}`` (``physics`` only when asked and mujoco is installed).
+    "wall_s", "realtime_factor"}}}`` (``physics`` only when asked and mujoco is installed),
+    and with ``deploy=True`` ``"deploy"``: :func:`deploy_bench` (a minute, two processes).
     """
     say = progress or (lambda msg: None)
     out: dict[str, Any] = {"machine": machine_info(), "tasks": {}, "scaling": []}
@@ -257,6 +260,8 @@ def run_bench(*, repeats: int = 5,
         cases = physics_cases(say)
         if cases:
             out["physics_cases"] = cases
+    if deploy:
+        out["deploy"] = deploy_bench(progress=say)
     return out
 
 
@@ -357,7 +362,174 @@ def format_bench(result: dict[str, Any]) -> str:
                       f"{'all complete' if c['all_success'] else 'NOT all complete'} "
                       f"(≤{TARGET_CASES_S:.0f} s: "
                       f"{_verdict(c['wall_s'] <= TARGET_CASES_S and c['all_success'])})"]
+    d = result.get("deploy")
+    if d:
+        lines += ["", f"Zenoh round trip, {d.get('task', '?')} on loopback, two processes, "
+                      f"{d['rate_hz']:g} Hz for {d.get('duration_s', 0):g} s "
+                      f"(observation published -> every robot's decision received):",
+                  f"  p50 {d['p50_ms']:.3f} ms, p99 {d['p99_ms']:.3f} ms "
+                  f"(≤{TARGET_DEPLOY_P99_MS:g} ms: {_verdict(d['p99_ms'] <= TARGET_DEPLOY_P99_MS)}),"
+                  f" max {d.get('max_ms', float('nan')):.3f} ms; "
+                  f"{d['drops']} dropped of {d['sent']} sent "
+                  f"({_verdict(d['drops'] == 0)})"]
+        if "publisher_late_p99_ms" in d:
+            lines.append(f"  the publisher's own 1 ms sleeps ran late by p99 "
+                         f"{d['publisher_late_p99_ms']:.3f} ms, max "
+                         f"{d['publisher_late_max_ms']:.1f} ms (the machine's scheduling)")
     return "\n".join(lines)
+
+
+TARGET_DEPLOY_P99_MS = 2.0  # issue 5: p99 <= 2 ms at 1 kHz, no drops
+DEPLOY_WARMUP_S = 1.0  # observations published before the measured ones (not counted)
+DEPLOY_GRACE_S = 1.0  # how long after the last one to wait for late decisions
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def deploy_bench(rate_hz: float = 1000.0, duration: float = 60.0, port: int | None = None, *,
+                 task: str = "assembly",
+                 progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """Latency of the Zenoh node: observation published -> decision received, on loopback.
+
+    Two processes: ``reactask serve <task>`` (a subprocess) and this one, which publishes
+    observations at ``rate_hz`` for ``duration`` seconds (after :data:`DEPLOY_WARMUP_S` of
+    warm-up, not counted) through a :class:`reactask.deploy.client.RobotClient` and receives
+    the decisions. Both ends of a latency are read in this process with one clock
+    (``time.perf_counter_ns``): just before the observation is put, and when the last of its
+    robots' decisions has been decoded by the client. A measured observation whose decisions
+    have not all come :data:`DEPLOY_GRACE_S` after the last one was sent is a drop.
+
+    The observations are those of a recorded automatic-mode episode of ``task`` (assembly: two
+    robots, two decisions a tick), replayed in a loop, encoded before the clock starts; their
+    times go on 0.01 s a tick. The publisher paces itself with ``time.sleep`` on an absolute
+    schedule (a late one is sent at once, the rate is kept on average).
+
+    Returns ``{"rate_hz", "p50_ms", "p99_ms", "drops", "sent", "received", "p90_ms",
+    "p999_ms", "over_2ms", "max_ms", "mean_ms", "duration_s", "achieved_hz",
+    "publisher_late_p99_ms", "publisher_late_max_ms", "task", "robots", "node"}`` (``node``: the
+    node's counters at the end). ``publisher_late_*`` is how late the publisher put its
+    observations against its schedule: a bare sleep loop's jitter, i.e. what the machine's
+    scheduling alone costs, which bounds what the latencies can show.
+    """
+    import subprocess
+
+    from ..deploy.client import NODE_STOPS, RobotClient
+    from ..deploy.schema import encode_observation_of
+
+    say = progress or (lambda msg: None)
+    spec = find_task(task)
+    observations, _ = record_episode(spec)
+    engine = Engine(spec)
+    entities, humans = engine.entities, engine.model.human_names
+    agents = list(engine.model.robot_names)
+    warm = int(round(rate_hz * DEPLOY_WARMUP_S))
+    n = warm + int(round(rate_hz * duration))
+    if n <= warm:
+        raise ValueError("duration too short for the rate")
+    payloads = []
+    for k in range(n):
+        o = observations[k % len(observations)]
+        payloads.append(encode_observation_of(Observation(
+            round(0.01 * k, 9), o.positions, o.valid, o.orientations, o.humans, o.stamps),
+            entities, humans=humans, seq=k))
+    port = port or _free_port()
+    cell = f"bench{os.getpid()}"
+    node = subprocess.Popen([sys.executable, "-m", "reactask.cli.main", "serve", task,
+                             "--cell", cell, "--port", str(port), "--json"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    sent_ns = np.zeros(n, dtype=np.int64)
+    recv_ns = np.zeros(n, dtype=np.int64)
+    count = np.zeros(n, dtype=np.int16)
+    n_agents = len(agents)
+    clock = time.perf_counter_ns
+    node_status: dict[str, Any] = {}
+    try:
+        with RobotClient(cell, port=port, agents=agents) as client:
+            client.wait_for_node(30.0)
+
+            def on_decision(d: Any, msg: dict[str, Any]) -> None:
+                t = clock()
+                seq = msg.get("seq")
+                if d.reason in NODE_STOPS or not isinstance(seq, int) or not 0 <= seq < n:
+                    return
+                count[seq] += 1
+                if count[seq] == n_agents:
+                    recv_ns[seq] = t
+
+            client.on_decision(on_decision)
+            say(f"deploy: {task}, {rate_hz:g} Hz for {duration:g} s (+{DEPLOY_WARMUP_S:g} s "
+                f"warm-up) on tcp/127.0.0.1:{port}")
+            put = client.publish_raw
+            period = 1e9 / rate_hz
+            sleep = time.sleep
+            start = clock() + 20_000_000
+            enabled = gc.isenabled()
+            gc.disable()
+            try:
+                for k in range(n):
+                    target = start + int(k * period)
+                    delay = target - clock()
+                    if delay > 0:
+                        sleep(delay / 1e9)
+                    sent_ns[k] = clock()
+                    put(payloads[k])
+            finally:
+                if enabled:
+                    gc.enable()
+            end = clock()
+            wait_until = time.monotonic() + DEPLOY_GRACE_S
+            while time.monotonic() < wait_until and not (count[warm:] >= n_agents).all():
+                time.sleep(0.01)
+            try:
+                node_status = client.status(5.0)
+            except TimeoutError:
+                node_status = {}
+    finally:
+        node.terminate()
+        try:
+            node.communicate(timeout=10)
+        except subprocess.TimeoutExpired:  # pragma: no cover
+            node.kill()
+            node.communicate()
+    ok = count[warm:] >= n_agents
+    scheduled = start + (np.arange(n, dtype=np.float64) * period).astype(np.int64)
+    late_ms = np.maximum(sent_ns[warm:] - scheduled[warm:], 0) / 1e6
+    lat_ms = (recv_ns[warm:][ok] - sent_ns[warm:][ok]) / 1e6
+    measured = n - warm
+    received = int(ok.sum())
+    span_s = (end - sent_ns[warm]) / 1e9 if measured > 1 else 0.0
+    out = {
+        "rate_hz": float(rate_hz),
+        "duration_s": float(duration),
+        "task": task,
+        "robots": agents,
+        "sent": measured,
+        "received": received,
+        "drops": measured - received,
+        "p50_ms": float(np.percentile(lat_ms, 50)) if received else math.nan,
+        "p99_ms": float(np.percentile(lat_ms, 99)) if received else math.nan,
+        "p90_ms": float(np.percentile(lat_ms, 90)) if received else math.nan,
+        "p999_ms": float(np.percentile(lat_ms, 99.9)) if received else math.nan,
+        "over_2ms": int((lat_ms > TARGET_DEPLOY_P99_MS).sum()),
+        "max_ms": float(lat_ms.max()) if received else math.nan,
+        "mean_ms": float(lat_ms.mean()) if received else math.nan,
+        "achieved_hz": float(round(measured / span_s, 1)) if span_s > 0 else math.nan,
+        # How late the publisher itself put its observations (its own scheduling): a stall of
+        # the machine shows here as well as in the latencies.
+        "publisher_late_p99_ms": float(np.percentile(late_ms, 99)),
+        "publisher_late_max_ms": float(late_ms.max()),
+        "node": {k: node_status.get(k) for k in ("ticks", "received", "rejected", "reasons",
+                                                 "stale_stops")},
+    }
+    say(f"deploy: p50 {out['p50_ms']:.3f} ms, p99 {out['p99_ms']:.3f} ms, "
+        f"{out['drops']} drops of {measured}")
+    return out
 
 
 def main() -> None:  # pragma: no cover - a convenience: python -m reactask.eval.bench

@@ -180,9 +180,13 @@ def run_episode(spec: TaskSpec, scenario: Scenario | None = None, *, dt: float =
                 max_time: float = 240.0, seed: int = 0, world: Any = None,
                 engine: Engine | None = None, hand_noise: float = 0.0,
                 on_tick: Callable[[float, Any], None] | None = None,
+                on_step: Callable[[Any, Any, Engine], None] | None = None,
                 progress: Callable[[float], None] | None = None) -> RunResult:
     """Tick ``engine`` against ``world`` (a kinematic world by default) until the task is done
-    and the script has ended, or ``max_time`` of simulated time has passed."""
+    and the script has ended, or ``max_time`` of simulated time has passed.
+
+    ``on_tick(t, tick)`` is called after each engine step; ``on_step(obs, tick, engine)`` too,
+    with the observation the engine stepped on (for recorders: reactask.record)."""
     engine = engine or Engine(spec)
     world = world or KinematicWorld(spec, scenario, dt=dt, seed=seed, hand_noise=hand_noise)
     rec = TimelineRecorder()
@@ -203,6 +207,8 @@ def run_episode(spec: TaskSpec, scenario: Scenario | None = None, *, dt: float =
         switches.extend(tick.switches)
         if on_tick is not None:
             on_tick(t, tick)
+        if on_step is not None:
+            on_step(obs, tick, engine)
         if watch_contacts:
             counter.add(world.contacts(), {d.agent: d.mode is Mode.AM and not d.waiting
                                            and d.phase is not None for d in tick.decisions})

@@ -8,7 +8,7 @@ who mistyped a key gets ``tasks/mine.yaml:14: at robots.A1.subtasks[2].tagret: u
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Mapping
 
 import yaml
 
@@ -51,15 +51,20 @@ class _Doc:
         return yaml.SafeLoader.construct_object(_LOADER, node)  # type: ignore[arg-type]
 
     def line(self, path: str) -> int | None:
-        while path:
-            if path in self.lines:
-                return self.lines[path]
-            cut = max(path.rfind("."), path.rfind("["))
-            path = path[:cut] if cut > 0 else ""
-        return self.lines.get("")
+        return nearest_line(self.lines, path)
 
 
 _LOADER = yaml.SafeLoader("")
+
+
+def nearest_line(lines: Mapping[str, int], path: str) -> int | None:
+    """The line of a field path, or of its nearest parent that has one."""
+    while path:
+        if path in lines:
+            return lines[path]
+        cut = max(path.rfind("."), path.rfind("["))
+        path = path[:cut] if cut > 0 else ""
+    return lines.get("")
 
 
 def _join(path: str, key: str) -> str:

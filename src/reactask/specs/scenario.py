@@ -89,12 +89,9 @@ class Scenario:
 
     def line(self, path: str) -> int | None:
         """The line of a field path (or of its nearest parent) in the scenario's file."""
-        while path:
-            if path in self.lines:
-                return self.lines[path]
-            cut = max(path.rfind("."), path.rfind("["))
-            path = path[:cut] if cut > 0 else ""
-        return None
+        from .loader import nearest_line
+
+        return nearest_line(self.lines, path) if self.lines else None
 
 
 def _err(path: str, msg: str) -> SpecError:

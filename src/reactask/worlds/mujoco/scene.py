@@ -43,6 +43,7 @@ import mujoco
 import numpy as np
 
 from ...core.task import ObjectSpec, TaskSpec
+from ...specs.colors import COLORS
 from . import arm as A
 from .ik import down_quat, solve_pose
 
@@ -56,13 +57,6 @@ MASS_RANGE = (0.05, 0.3)
 WALL = 0.005  # m, open-box wall thickness
 OBJECT_FRICTION = 0.4  # sliding friction of objects and the table
 
-COLORS: Mapping[str, tuple[float, float, float, float]] = {
-    "red": (0.85, 0.15, 0.12, 1), "green": (0.2, 0.65, 0.25, 1), "blue": (0.15, 0.35, 0.85, 1),
-    "yellow": (0.95, 0.8, 0.1, 1), "orange": (0.95, 0.5, 0.1, 1), "purple": (0.55, 0.25, 0.7, 1),
-    "brown": (0.55, 0.38, 0.22, 1), "gray": (0.55, 0.55, 0.58, 1), "grey": (0.55, 0.55, 0.58, 1),
-    "white": (0.95, 0.95, 0.95, 1), "black": (0.1, 0.1, 0.1, 1), "cyan": (0.1, 0.75, 0.8, 1),
-    "magenta": (0.85, 0.2, 0.7, 1), "pink": (0.95, 0.6, 0.7, 1),
-}
 
 
 def color_rgba(name: str) -> tuple[float, float, float, float]:
