@@ -111,8 +111,9 @@ def check(spec: str = typer.Argument(..., help="A task spec or scenario file (.y
           task: Optional[str] = typer.Option(None, "--task", help="For a scenario: check it "
                                              "against this task instead of its own 'task'."),
           json_: bool = typer.Option(False, "--json", help="Print JSON.")) -> None:
-    """Validate a task spec or a scenario; exit 0 when valid, 1 with file:line and the reason
-    when not. A scenario is checked against its task (its names, triggers and points)."""
+    """Validate a task spec or a scenario (exit 0 when valid, 1 with file:line and why).
+
+    A scenario is checked against its task (its names, triggers and points)."""
     if _is_scenario(spec):
         from ..specs import find_scenario
         from ..specs.scenario import check_scenario
@@ -432,8 +433,9 @@ def tables(
     world: str = typer.Option("kinematic", help="kinematic (default) or mujoco."),
     json_: bool = typer.Option(False, "--json", help="Print JSON."),
 ) -> None:
-    """Tables II-IV regenerated: each case's scenario is run, the features f observed at its
-    switch back to AM go through Ω_H^1..Ω_H^3, and each row is set beside the paper's."""
+    """Tables II-IV regenerated from the cases' runs, beside the paper's.
+
+    Each case's scenario is run; the features f observed at its switch back to AM go through Ω_H^1..Ω_H^3, and each row is set beside the paper's."""
     from ..eval.tables import format_tables, paper_tables
 
     _check_world(world)
@@ -455,7 +457,9 @@ def ablate(
                                                   "environmental-features, mode-trigger."),
     json_: bool = typer.Option(False, "--json", help="Print JSON."),
 ) -> None:
-    """The ablations of Sec. V.F: the method with and without r̄ (Fig. 11), with Ω_H^1/Ω_H^2
+    """The ablations of Sec. V.F (Fig. 11-14), each a pair of measured runs.
+
+    The method with and without r̄ (Fig. 11), with Ω_H^1/Ω_H^2
     (Fig. 12), with a safety-only trigger (Fig. 14) and with no trigger (Fig. 13). Each side
     is a run; its success and contacts are measured, not declared."""
     from ..eval.ablate import ablations, format_ablations, load_ablations
@@ -520,7 +524,9 @@ def report(
     seed: int = typer.Option(0, "--seed", help="Seed of the Monte-Carlo episodes."),
     json_: bool = typer.Option(False, "--json", help="Print {index, figures} as JSON."),
 ) -> None:
-    """Write one HTML page (index.html with its PNG figures) to read in a browser: each case's
+    """Write one HTML report (index.html and its PNG figures) to read in a browser.
+
+    Each case's
     task progress monitor and features λ1-λ3, Tables II-IV, the ablations and the Monte-Carlo
     comparison."""
     import importlib
@@ -617,8 +623,9 @@ def replay(
     file: Path = typer.Argument(..., help="An MCAP log written by reactask run --mcap."),
     json_: bool = typer.Option(False, "--json", help="Print the result as JSON."),
 ) -> None:
-    """Replay a log through a fresh engine (the task and engine options come from the log) and
-    compare every decision with the recorded one. Exit 0 when all agree, 2 when some differ."""
+    """Re-run the engine on a log's observations and list differing decisions.
+
+    The task and engine options come from the log; compare every decision with the recorded one. Exit 0 when all agree, 2 when some differ."""
     from ..record.replay import ReplayError, replay as replay_log
 
     try:
@@ -666,8 +673,9 @@ def serve(
                                    "Ctrl-C)."),
     json_: bool = typer.Option(False, "--json", help="Print the final status as JSON."),
 ) -> None:
-    """Serve a task's engine for one cell over Zenoh: observations in, one decision per robot
-    out, a watchdog that stops every robot when the observations stop (docs/deploy.md)."""
+    """Serve a task's engine for one cell over Zenoh (docs/deploy.md).
+
+    Observations in, one decision per robot out, a watchdog that stops every robot when the observations stop (docs/deploy.md)."""
     import signal
 
     try:
@@ -762,8 +770,9 @@ def montecarlo(
     max_time: float = typer.Option(120.0, help="Simulated seconds before an episode fails."),
     json_: bool = typer.Option(False, "--json", help="Print JSON."),
 ) -> None:
-    """Randomized human interventions (take over, hand over, move away, add, hold, pass by)
-    against the baselines: the method, stop-on-human, no collaboration vectors, Ω_H^1."""
+    """Randomized human interventions against the method and three baselines.
+
+    Take over, hand over, move away, add, hold, pass by; against: the method, stop-on-human, no collaboration vectors, Ω_H^1."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from ..eval.montecarlo import METHODS

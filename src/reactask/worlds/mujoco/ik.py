@@ -82,14 +82,24 @@ def tilt_from_down(R: np.ndarray) -> float:
     return float(np.arccos(np.clip(-R[2, 2], -1.0, 1.0)))
 
 
+_LIMITS: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+
 def _clip_limited(model: mujoco.MjModel, q: np.ndarray, margin: float = 1e-6) -> None:
     """Clip hinge/slide joints into their ranges, in place (a soft limit may overshoot a bit)."""
-    scalar = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
-    for j in range(model.njnt):
-        if model.jnt_limited[j] and int(model.jnt_type[j]) in scalar:
-            a = model.jnt_qposadr[j]
-            lo, hi = model.jnt_range[j]
-            q[a] = min(max(q[a], lo + margin), hi - margin)
+    lim = _LIMITS.get(id(model))
+    if lim is None:
+        # The limited scalar joints of a model, found once: this runs every IK step.
+        scalar = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
+        js = [j for j in range(model.njnt)
+              if model.jnt_limited[j] and int(model.jnt_type[j]) in scalar]
+        adr = np.array([model.jnt_qposadr[j] for j in js], dtype=int)
+        lo = np.array([model.jnt_range[j][0] for j in js], dtype=float)
+        hi = np.array([model.jnt_range[j][1] for j in js], dtype=float)
+        lim = _LIMITS[id(model)] = (adr, lo, hi)
+    adr, lo, hi = lim
+    if adr.size:
+        q[adr] = np.minimum(np.maximum(q[adr], lo + margin), hi - margin)
 
 
 class _ArmProblem:
