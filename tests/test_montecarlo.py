@@ -150,9 +150,16 @@ def test_small_run_has_the_json_shape():
         assert m["mean_idle_s"] >= 0
         assert m["mean_cycle_s"] is None or m["mean_cycle_s"] > 0
     failed = round((1 - r["method"]["success_rate"]) * 6)
-    assert len(r["failures"]) == failed
+    # what defeats the method: not completed, or completed with a contact with a moving hand
+    unsafe = sum(1 for f in r["failures"] if f["completed"])
+    assert len(r["failures"]) == failed + unsafe
+    assert unsafe <= r["method"]["episodes_with_contact_while_moving"]
     for f in r["failures"]:
-        assert {"episode", "kind", "scenario", "failure", "metrics"} <= set(f)
+        assert {"episode", "kind", "scenario", "failure", "completed", "metrics"} <= set(f)
+        assert f["completed"] == (f["metrics"]["success"] is True)
+        if f["completed"]:
+            assert f["metrics"]["contacts_while_human_moving"] > 0
+            assert "moving hand" in f["failure"]
     json.dumps(r)
 
 

@@ -431,8 +431,15 @@ def test_live_view_serves_on_loopback_and_stops(tmp_path):
     finally:
         live.close()
     live.close()  # idempotent
-    with pytest.raises(OSError):
-        socket.create_connection(("127.0.0.1", port), timeout=2).close()
+    # the server stops listening (its shutdown may finish on its own thread: allow 5 s)
+    deadline = time.monotonic() + 5.0
+    while True:
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=1).close()
+        except OSError:
+            break
+        assert time.monotonic() < deadline, f"port {port} still accepts after close()"
+        time.sleep(0.05)
     with pytest.raises(RuntimeError):
         _step_a_few(spec, live, n=1)
 

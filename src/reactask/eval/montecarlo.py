@@ -150,8 +150,8 @@ def montecarlo(task: str, episodes: int, seed: int, world: str = "kinematic",
     the method's successful episodes), mean_cycle_s (successful episodes; None if none),
     stuck / toppled / dropped (episodes in which it happened), by_kind (success rate per
     intervention kind)), and "task", "episodes", "seed", "world", "interventions" (kind ->
-    count) and "failures" (each failed episode of "method": episode, kind, scenario, failure,
-    metrics). ``progress(done, total)`` is called as episodes finish.
+    count) and "failures" (each episode of "method" that did not complete or touched a moving
+    hand: episode, kind, scenario, failure, completed, metrics). ``progress(done, total)`` is called as episodes finish.
     """
     methods = tuple(methods) if methods is not None else tuple(METHODS)
     for m in methods:
@@ -194,8 +194,21 @@ def montecarlo(task: str, episodes: int, seed: int, world: str = "kinematic",
     for r in records:
         counts[r["kind"]] = counts.get(r["kind"], 0) + 1
     result["interventions"] = dict(sorted(counts.items()))
-    result["failures"] = [
-        {"episode": r["episode"], "kind": r["kind"], "scenario": r["scenario"],
-         "failure": r["methods"]["method"]["failure"], "metrics": r["methods"]["method"]["metrics"]}
-        for r in records if "method" in r["methods"] and not r["methods"]["method"]["success"]]
+    # What defeats the method: an episode it did not complete, or one in which it touched a
+    # moving hand (issue 4 asks for both: complete, and no such contact).
+    failures = []
+    for r in records:
+        m = r["methods"].get("method")
+        if m is None:
+            continue
+        hits = m["metrics"]["contacts_while_human_moving"]
+        if m["success"] and not hits:
+            continue
+        why = m["failure"] if not m["success"] else ""
+        if hits:
+            why = (why + "; " if why else "") + f"{hits} contact(s) with a moving hand"
+        failures.append({"episode": r["episode"], "kind": r["kind"], "scenario": r["scenario"],
+                         "failure": why, "completed": bool(m["success"]),
+                         "metrics": m["metrics"]})
+    result["failures"] = failures
     return result

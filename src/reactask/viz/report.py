@@ -426,11 +426,13 @@ def _kinds_section(by_task: Mapping[str, Mapping[str, Any]]) -> str:
         if fails:
             frows = [[f"<td>{_e(f.get('episode'))}</td>", f"<td>{_e(f.get('kind'))}</td>",
                       f"<td>{_e(f.get('failure'))}</td>"] for f in fails[:50]]
-            parts.append(f"<p>Episodes the method did not complete ({len(fails)}; the first "
-                         f"50; each entry's drawn scenario is in the --json output):</p>")
+            parts.append(f"<p>Episodes that defeat the method — not completed, or a contact "
+                         f"with a moving hand ({len(fails)}; the first 50; each entry's drawn "
+                         f"scenario is in the montecarlo --json output):</p>")
             parts.append(_table(["episode", "intervention", "what the run says"], frows))
         else:
-            parts.append("<p>The method completed every episode of this task.</p>")
+            parts.append("<p>The method completed every episode of this task, with no "
+                         "contact with a moving hand.</p>")
     return "\n".join(parts)
 
 

@@ -82,24 +82,21 @@ def tilt_from_down(R: np.ndarray) -> float:
     return float(np.arccos(np.clip(-R[2, 2], -1.0, 1.0)))
 
 
-_LIMITS: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+class JointClip:
+    """Clips a model's limited hinge/slide joints into their ranges, in place (a soft limit may
+    overshoot a bit). The joints are found once: this runs every IK step."""
 
-
-def _clip_limited(model: mujoco.MjModel, q: np.ndarray, margin: float = 1e-6) -> None:
-    """Clip hinge/slide joints into their ranges, in place (a soft limit may overshoot a bit)."""
-    lim = _LIMITS.get(id(model))
-    if lim is None:
-        # The limited scalar joints of a model, found once: this runs every IK step.
+    def __init__(self, model: mujoco.MjModel, margin: float = 1e-6) -> None:
         scalar = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
         js = [j for j in range(model.njnt)
               if model.jnt_limited[j] and int(model.jnt_type[j]) in scalar]
-        adr = np.array([model.jnt_qposadr[j] for j in js], dtype=int)
-        lo = np.array([model.jnt_range[j][0] for j in js], dtype=float)
-        hi = np.array([model.jnt_range[j][1] for j in js], dtype=float)
-        lim = _LIMITS[id(model)] = (adr, lo, hi)
-    adr, lo, hi = lim
-    if adr.size:
-        q[adr] = np.minimum(np.maximum(q[adr], lo + margin), hi - margin)
+        self.adr = np.array([model.jnt_qposadr[j] for j in js], dtype=int)
+        self.lo = np.array([model.jnt_range[j][0] + margin for j in js], dtype=float)
+        self.hi = np.array([model.jnt_range[j][1] - margin for j in js], dtype=float)
+
+    def __call__(self, q: np.ndarray) -> None:
+        if self.adr.size:
+            q[self.adr] = np.minimum(np.maximum(q[self.adr], self.lo), self.hi)
 
 
 class _ArmProblem:
@@ -178,6 +175,7 @@ class ArmIK:
             raise KeyError(f"no robot {robot!r} in the scene; robots are "
                            f"{', '.join(scene_model.robots)}")
         self.model = model
+        self._clip = JointClip(model)
         self.scene = scene_model
         self.robot = robot
         self.index = scene_model.robots[robot]
@@ -249,7 +247,7 @@ class ArmIK:
             self._q_cmd = q_meas.copy()
         q = data.qpos.copy()
         q[self.qadr] = self._q_cmd
-        _clip_limited(self.model, q)
+        self._clip(q)
         self._p.cfg.update(q)
         post = q.copy()
         post[self.qadr] = self.ready_q
