@@ -466,3 +466,30 @@ def test_replay_of_a_copy_elsewhere_needs_no_spec_file(s_c, tmp_path):
     assert out["differences"] == [] and out["ticks"] == result.ticks
     shutil.copy(moved, tmp_path / "copy.mcap")
     assert replay(tmp_path / "copy.mcap")["ticks"] == result.ticks
+
+
+def test_a_log_whose_writer_died_replays_up_to_its_last_complete_chunk(tmp_path):
+    """A recorder killed mid-run (no close, no summary) leaves an unfinished MCAP: replay reads
+    it up to the last complete chunk, says so, and finds no differences there."""
+    import subprocess
+    import sys
+
+    from reactask.record import replay
+
+    log = tmp_path / "crash.mcap"
+    script = (
+        "import os, sys\n"
+        "from reactask.record import McapRecorder\n"
+        "from reactask.eval.runner import run_episode\n"
+        "from reactask.specs import find_task, find_scenario\n"
+        "spec = find_task('stacking'); sc = find_scenario('S-c')\n"
+        "rec = McapRecorder(spec, sys.argv[1]); n = [0]\n"
+        "def on_step(obs, tick, engine):\n"
+        "    rec.tick(obs, tick, engine); n[0] += 1\n"
+        "    if n[0] == 1500: os._exit(0)\n"
+        "run_episode(spec, sc, on_step=on_step)\n")
+    subprocess.run([sys.executable, "-c", script, str(log)], check=True, timeout=120)
+    r = replay(log)
+    assert r["truncated"] is True
+    assert 0 < r["ticks"] < 1500
+    assert r["differences"] == []

@@ -625,7 +625,9 @@ def replay(
 ) -> None:
     """Re-run the engine on a log's observations and list differing decisions.
 
-    The task and engine options come from the log; compare every decision with the recorded one. Exit 0 when all agree, 2 when some differ."""
+    The task and engine options come from the log; every decision is compared with the
+    recorded one. Exit 0 when all agree, 2 when some differ. A log whose writer died (never
+    closed) is read up to its last complete chunk, and says so."""
     from ..record.replay import ReplayError, replay as replay_log
 
     try:
@@ -641,6 +643,9 @@ def replay(
                   f"({', '.join(result['agents'])}; spec {source}): "
                   + ("no differences" if not diffs else f"{len(diffs)} differences"),
                   highlight=False, markup=False)
+        if result.get("truncated"):
+            out.print("  the log was never closed (its writer crashed or was killed): read up "
+                      "to its last complete chunk", highlight=False, markup=False)
         for d in diffs[:20]:
             t = f"t={d['time']:.4f} s" if isinstance(d["time"], (int, float)) else "t=?"
             out.print(f"  tick {d['tick']} {t} {d['agent'] or '-'} {d['field']}: recorded "

@@ -43,33 +43,64 @@ def read_log(path: str | Path) -> dict[str, Any]:
         raise ReplayError(f"reading a log needs the mcap package (pip install "
                           f"'reactask[deploy]'): {e}") from None
     p = Path(path)
-    spec_msg = None
-    observations: list[bytes] = []
-    decisions: dict[str, list[bytes]] = {}
+    truncated = False
     try:
         with open(p, "rb") as f:
-            reader = make_reader(f)
-            for _schema, channel, message in reader.iter_messages(log_time_order=False):
-                topic = channel.topic
-                if topic == TOPIC_OBSERVATION:
-                    observations.append(message.data)
-                elif topic.startswith(TOPIC_DECISION):
-                    decisions.setdefault(topic[len(TOPIC_DECISION):], []).append(message.data)
-                elif topic == TOPIC_SPEC and spec_msg is None:
-                    try:
-                        spec_msg = json.loads(message.data)
-                    except (ValueError, UnicodeDecodeError):
-                        raise ReplayError(f"{p}: the spec message is not JSON") from None
+            log = _collect(p, ((c.topic, m.data) for _s, c, m in
+                               make_reader(f).iter_messages(log_time_order=False)))
     except ReplayError:
         raise
     except OSError as e:
         raise ReplayError(f"cannot read {p}: {e.strerror or e}") from None
     except Exception as e:  # mcap raises its own errors for a file that is not MCAP
-        raise ReplayError(f"{p} is not a readable MCAP file ({type(e).__name__}: {e})"
-                          ) from None
-    if not isinstance(spec_msg, dict) or spec_msg.get("schema") != SPEC_SCHEMA:
+        # A writer that died (a crash, a kill) leaves no summary and an unfinished chunk:
+        # read its records in order up to the first incomplete one.
+        log = _read_stream(p, e)
+        truncated = True
+    if not isinstance(log["spec"], dict) or log["spec"].get("schema") != SPEC_SCHEMA:
         raise ReplayError(f"{p} has no {TOPIC_SPEC} message: it is not a reactask log")
+    log["truncated"] = truncated
+    return log
+
+
+def _collect(p: Path, messages) -> dict[str, Any]:
+    spec_msg = None
+    observations: list[bytes] = []
+    decisions: dict[str, list[bytes]] = {}
+    for topic, data in messages:
+        if topic == TOPIC_OBSERVATION:
+            observations.append(data)
+        elif topic.startswith(TOPIC_DECISION):
+            decisions.setdefault(topic[len(TOPIC_DECISION):], []).append(data)
+        elif topic == TOPIC_SPEC and spec_msg is None:
+            try:
+                spec_msg = json.loads(data)
+            except (ValueError, UnicodeDecodeError):
+                raise ReplayError(f"{p}: the spec message is not JSON") from None
     return {"spec": spec_msg, "observations": observations, "decisions": decisions}
+
+
+def _read_stream(p: Path, first_error: Exception) -> dict[str, Any]:
+    from mcap.records import Channel, Message
+    from mcap.stream_reader import StreamReader
+
+    topics: dict[int, str] = {}
+    got: list[tuple[str, bytes]] = []
+    try:
+        with open(p, "rb") as f:
+            for r in StreamReader(f).records:
+                if isinstance(r, Channel):
+                    topics[r.id] = r.topic
+                elif isinstance(r, Message) and r.channel_id in topics:
+                    got.append((topics[r.channel_id], r.data))
+    except OSError as e:
+        raise ReplayError(f"cannot read {p}: {e.strerror or e}") from None
+    except Exception:  # noqa: BLE001 - the end of what the writer finished
+        pass
+    if not got:
+        raise ReplayError(f"{p} is not a readable MCAP file ({type(first_error).__name__}: "
+                          f"{first_error})") from None
+    return _collect(p, got)
 
 
 def _spec(msg: dict[str, Any]) -> TaskSpec:
@@ -116,8 +147,10 @@ def _same(field: str, a: Any, b: Any) -> bool:
 def replay(path: str | Path) -> dict[str, Any]:
     """Step a fresh engine through a log's observations; compare its decisions with the log's.
 
-    Returns ``{"file", "task", "spec_source", "options", "agents", "ticks", "differences":
-    [{"tick", "time", "agent", "field", "recorded", "replayed"}]}``; ``tick`` counts from 0.
+    Returns ``{"file", "task", "spec_source", "options", "agents", "ticks", "truncated",
+    "differences": [{"tick", "time", "agent", "field", "recorded", "replayed"}]}``; ``tick``
+    counts from 0. ``truncated``: the writer never closed the file (it crashed or was killed);
+    the ticks up to its last complete chunk are replayed.
     Raises :class:`ReplayError` for a file that is not a readable reactask log.
     """
     log = read_log(path)
@@ -130,6 +163,12 @@ def replay(path: str | Path) -> dict[str, Any]:
     engine = Engine(spec, options)
     agents = [r.name for r in spec.robots]
     recorded = log["decisions"]
+    if log["truncated"]:
+        # The last tick may have lost some of its decisions with the unfinished chunk: compare
+        # the ticks that were written whole.
+        whole = min([len(log["observations"])] + [len(recorded.get(a, [])) for a in agents])
+        log["observations"] = log["observations"][:whole]
+        recorded = {a: rows[:whole] for a, rows in recorded.items()}
     diffs: list[dict[str, Any]] = []
 
     def diff(n: int, t: Any, agent: str | None, field: str, rec: Any, rep: Any) -> None:
@@ -167,4 +206,5 @@ def replay(path: str | Path) -> dict[str, Any]:
             diff(n_ticks, None, agent, "decision", f"{extra} more than observations", None)
     return {"file": str(path), "task": spec.name, "spec_source": msg.get("source"),
             "options": msg.get("options"), "agents": agents, "ticks": n_ticks,
-            "meta": msg.get("meta") or {}, "differences": diffs}
+            "meta": msg.get("meta") or {}, "truncated": log["truncated"],
+            "differences": diffs}
