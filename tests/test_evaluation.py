@@ -208,3 +208,23 @@ def test_stall_release_never_fires_in_the_cases():
         a = run_episode(spec, sc, max_time=120)
         b = run_episode(never, sc, max_time=120)
         assert a.to_json()["timeline"] == b.to_json()["timeline"], name
+
+
+def test_an_arch_taken_far_off_the_bar_is_placed_again_before_it_is_pushed():
+    """N17: YR taken off the bar after A2 pushed it, and put down far away: a push only corrects
+    what the placement before it left, so A2 places YR on the bar again (S1), then pushes it
+    (S2). (The kinematic world would drag it back from anywhere by the push alone.)"""
+    from reactask.specs.scenario import scenario_from_data
+
+    sc = scenario_from_data({"name": "yr-far", "task": "assembly", "steps": [
+        {"when": {"agent": "A1", "subtask": 4, "phase": "approach"},
+         "actions": ["enter", {"move": "YR"}, {"grasp": "YR"}, {"move": [0.03, 0.0, 0.08]},
+                     {"move": [0.18, 0.15, 0.08]}, {"move": [0.18, 0.15, 0.0165]}, "release",
+                     "exit"]}]})
+    spec = find_task("assembly")
+    r = run_episode(spec, sc, max_time=120)
+    assert r.success, r.failure
+    back = max(s.time for s in r.mode_switches if s.to is Mode.AM)
+    after = [(s.subtask, s.phase) for s in r.segments("A2") if s.start >= back
+             and s.phase == "manipulate"]
+    assert after[:2] == [(1, "manipulate"), (2, "manipulate")], after

@@ -261,7 +261,8 @@ class Engine:
     def _stall(self, decisions: tuple[Decision, ...], t: float, busy: bool) -> None:
         """N16: robots that all wait on each other's r̄ wait forever. When nobody is in the
         cell and every robot has stood in an r̄ wait (or is done) for ``trigger.stall_release``
-        seconds, each waiting robot gives up the wait it is in, once.
+        seconds, each robot waiting in a manipulate, a leave or a start gate held by r̄ gives up
+        that wait, once (an approach waiting for a partner to join is never given up).
 
         This only happens after a subtask was redone out of the sequence the r̄ were written
         for (an object taken from its target after its partners had moved on): in the
@@ -287,7 +288,10 @@ class Engine:
             return
         s.stalled_since = None
         for rs, d in zip(s.robots, decisions):
-            if d.waiting:
+            # Not an approach held by r̄: that waits for a partner to join (a two-arm carry),
+            # and giving it up would carry alone. A hold (manipulate) or a leave given up only
+            # lets go of what nobody is coming for.
+            if d.waiting and (rs.between or rs.j != 1):
                 rs.released.add(("gate", rs.i) if rs.between else (rs.i, rs.j))
 
     def _bad_rows(self, pos: np.ndarray, P: list, valid: np.ndarray | None) -> frozenset | set:
@@ -489,14 +493,31 @@ class Engine:
         last = self.state.latest_target.get(st.obj)
         if last is not None and last[1] != st.target_key:
             mine = rs.activated.get(st.i)
-            if (last[0] > mine) if mine is not None else (last[2] == k and last[3] > st.i):
-                return True
+            own_earlier = last[2] == k and last[3] < st.i
+            # (N17) this robot redoing an earlier subtask on the object (a placement before a
+            # push) does not silence the later one: its sequence comes back to it.
+            if not own_earlier and (
+                    (last[0] > mine) if mine is not None else (last[2] == k and last[3] > st.i)):
+                later = self.model.robots[last[2]].subtasks[last[3] - 1]
+                if not self._beyond(st, later, ctx):
+                    return True
         for later in self.model.robots[k].later_same_object[st.i - 1]:
             if later.target_key != st.target_key and (
                     later.i in rs.activated
                     or math.dist(ctx.P[later.obj], later.target_now(ctx)) <= self._tol.target):
-                return True
+                if not self._beyond(st, later, ctx):
+                    return True
         return False
+
+    def _beyond(self, st: CompiledSubtask, later: CompiledSubtask, ctx: Ctx) -> bool:
+        """N17: a later subtask that does not grasp (a push) only corrects what the placement
+        before it left: with the object much farther from the push's target than the
+        placement's target is, the push cannot bring it back, and the placement is redone."""
+        if later.grasps:
+            return False
+        goal = later.target_now(ctx)
+        reach = math.dist(st.target_now(ctx), goal)
+        return math.dist(ctx.P[st.obj], goal) > 1.5 * reach + self._tol.target
 
     def _set(self, rs: RobotState, j: int, t: float) -> None:
         rs.j = j
