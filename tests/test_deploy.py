@@ -413,3 +413,26 @@ def test_deploy_bench_returns_its_figures():
     assert 0 < r["p50_ms"] <= r["p99_ms"] <= r["max_ms"] and math.isfinite(r["p99_ms"])
     assert r["node"]["rejected"] == 0
     assert "Zenoh round trip" in format_bench({"deploy": r})
+
+
+def test_an_observation_sent_whole_keeps_a_poseless_human_tracked_not_absent():
+    """encode_observation_of writes every human's presence: a tracked human whose pose is not
+    finite must reach the node as tracked-without-pose (the engine stops for it, "unknown"),
+    never as absent (the engine would carry on)."""
+    import numpy as np
+
+    from reactask.core import Engine, Presence
+    from reactask.deploy.schema import decode_observation, encode_observation_of
+    from reactask.specs import find_task
+
+    engine = Engine(find_task("stacking"))
+    obs = engine.observation(0.01, {"A1": [0.1, 0.2, 0.3], "O1": [0, 0, 0.02]})
+    pos = obs.positions.copy()
+    pos[engine.entities.index("H")] = np.nan
+    from reactask.core import Observation
+
+    bare = Observation(0.01, pos)  # humans=None: every human tracked
+    back, _ = decode_observation(
+        encode_observation_of(bare, engine.entities, humans=engine.model.human_names), engine)
+    assert back.humans == (Presence.TRACKED,)
+    assert engine.step(back).decisions[0].reason == "human-moving"

@@ -227,7 +227,7 @@ def observation_poses(obs: Observation, entities: list[str]) -> dict[str, dict[s
     """``poses`` of an observation message for an :class:`Observation` whose rows follow
     ``entities`` (``Engine.entities``): decoding the message gives the engine the same tick.
     A row that is not finite is left out (it is invalid either way); an invalid finite row is
-    sent with ``valid: false``."""
+    sent with ``valid: false``; a non-finite orientation or stamp is left out."""
     pos = obs.positions.tolist()
     valid = obs.valid.tolist() if obs.valid is not None else None
     quat = obs.orientations.tolist() if obs.orientations is not None else None
@@ -240,9 +240,9 @@ def observation_poses(obs: Observation, entities: list[str]) -> dict[str, dict[s
         d: dict[str, Any] = {"p": p}
         if valid is not None and not valid[k]:
             d["valid"] = False
-        if quat is not None:
+        if quat is not None and all(math.isfinite(x) for x in quat[k]):
             d["q"] = quat[k]
-        if stamps is not None and stamps[k] != obs.time:
+        if stamps is not None and math.isfinite(stamps[k]) and stamps[k] != obs.time:
             d["stamp"] = stamps[k]
         out[name] = d
     return out
@@ -251,10 +251,15 @@ def observation_poses(obs: Observation, entities: list[str]) -> dict[str, dict[s
 def encode_observation_of(obs: Observation, entities: list[str], *,
                           humans: list[str] | None = None, seq: int | None = None) -> bytes:
     """An observation message for an :class:`Observation` (see :func:`observation_poses`);
-    ``humans`` names the presences of ``obs.humans`` (``TaskModel.human_names``)."""
+    ``humans`` names the presences of ``obs.humans`` (``TaskModel.human_names``).
+
+    Every named human's presence is written, TRACKED when ``obs.humans`` is None: left out, a
+    human whose row is not finite would decode as absent, where the engine reads a tracked
+    human without a pose as unknown, i.e. moving."""
     presence = None
-    if obs.humans is not None and humans is not None:
-        presence = dict(zip(humans, obs.humans))
+    if humans is not None:
+        pres = obs.humans if obs.humans is not None else (Presence.TRACKED,) * len(humans)
+        presence = dict(zip(humans, pres))
     return encode_observation(obs.time, observation_poses(obs, entities), humans=presence,
                               seq=seq)
 

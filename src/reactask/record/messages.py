@@ -9,14 +9,14 @@ Foxglove panels) and for :func:`reactask.record.replay` (the spec message).
 from __future__ import annotations
 
 import json
-import math
 from typing import Any, Mapping, Sequence
 
 from ..core.engine import Engine
 from ..core.task import TaskSpec
-from ..core.types import Observation, Presence, Tick
+from ..core.types import Observation, Tick
 from ..deploy.schema import (DECISION_SCHEMA, MODES_SCHEMA, MONITOR_SCHEMA, OBSERVATION_SCHEMA,
-                             encode_decision, encode_observation, modes_dict, monitor_dict)
+                             encode_decision, encode_observation_of, modes_dict,
+                             monitor_dict)
 from .features import tick_features
 from .specdata import matrix_to_data, options_to_data, spec_to_data
 
@@ -45,30 +45,8 @@ def log_time(t: float) -> int:
 # -- per tick ----------------------------------------------------------------------------------
 
 def observation_bytes(obs: Observation, engine: Engine, seq: int | None = None) -> bytes:
-    """``obs`` in the wire format: a row that is not finite is left out (the decoder reads it
-    as invalid, as the engine does); a finite invalid row keeps its pose with ``valid: false``;
-    presence is written for every human, orientations and stamps for every row when given."""
-    names = engine.entities
-    P = obs.positions.tolist()
-    valid = obs.valid.tolist() if obs.valid is not None else None
-    Q = obs.orientations.tolist() if obs.orientations is not None else None
-    S = obs.stamps.tolist() if obs.stamps is not None else None
-    poses: dict[str, dict[str, Any]] = {}
-    for k, name in enumerate(names):
-        p = P[k]
-        if not all(math.isfinite(v) for v in p):
-            continue
-        d: dict[str, Any] = {"p": p}
-        if Q is not None and all(math.isfinite(v) for v in Q[k]):
-            d["q"] = Q[k]
-        if S is not None and math.isfinite(S[k]):
-            d["stamp"] = S[k]
-        if valid is not None and not valid[k]:
-            d["valid"] = False
-        poses[name] = d
-    humans = engine.model.human_names
-    pres = obs.humans if obs.humans is not None else (Presence.TRACKED,) * len(humans)
-    return encode_observation(obs.time, poses, humans=dict(zip(humans, pres)), seq=seq)
+    """``obs`` in the wire format (:func:`reactask.deploy.schema.encode_observation_of`)."""
+    return encode_observation_of(obs, engine.entities, humans=engine.model.human_names, seq=seq)
 
 
 def decision_bytes(tick: Tick, time: float, seq: int | None = None) -> list[tuple[str, bytes]]:
