@@ -25,8 +25,10 @@ class RateEstimator:
     __slots__ = ("fast", "slow", "lf", "ls", "t", "tf", "ts")
 
     def __init__(self, value: float, t: float, tau_fast: float, tau_slow: float) -> None:
+        # Also a vector (a numpy array, as the hand tracker's velocity): the two averages are
+        # updated in place, so they must not be one object.
         self.fast = value
-        self.slow = value
+        self.slow = value + 0.0
         self.lf = 0.0
         self.ls = 0.0
         self.t = t

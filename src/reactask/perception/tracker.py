@@ -18,6 +18,7 @@ from typing import Any, Callable, Literal, Protocol, Sequence, runtime_checkable
 
 import numpy as np
 
+from ..core.trigger import RateEstimator
 from .geometry import (N_LANDMARKS, PALM_LANDMARKS, ArrayLike, CameraExtrinsics,
                        CameraIntrinsics, deproject, intersect_plane_many, landmarks_to_pixels,
                        pixel_to_ray, sample_depth)
@@ -124,8 +125,8 @@ class HumanTracker(Protocol):
 class VelocityEstimator:
     """Velocity of a 3-D point sampled at irregular times, with restarts after dropouts.
 
-    The choice: the same estimator as the engine's trigger (:class:`reactask.core.trigger.
-    RateEstimator`), the difference of a fast and a slow exponential moving average (time
+    The choice: the engine's own trigger estimator (:class:`reactask.core.trigger.
+    RateEstimator`, here over the 3-vector), the difference of a fast and a slow exponential moving average (time
     constants ``tau_fast`` < ``tau_slow``) divided by the difference of their lags. Each EMA lags
     a ramp by L, updated as L <- k (L + dt) with k = exp(-dt / tau), so the ratio is *exactly*
     the slope of a constant-velocity motion from the second sample on, whatever the frame
@@ -151,44 +152,30 @@ class VelocityEstimator:
         self.reset()
 
     def reset(self) -> None:
-        self._fast: np.ndarray | None = None
-        self._slow = np.zeros(3)
-        self._lf = 0.0
-        self._ls = 0.0
-        self._t = -math.inf
+        self._est: RateEstimator | None = None
         self._t0 = -math.inf
         self.velocity = np.zeros(3)
 
     @property
     def age(self) -> float:
         """Seconds since the estimate (re)started; 0 before any sample."""
-        return 0.0 if self._fast is None else self._t - self._t0
+        return 0.0 if self._est is None else self._est.t - self._t0
 
     @property
     def last_time(self) -> float | None:
-        return None if self._fast is None else self._t
+        return None if self._est is None else self._est.t
 
     def update(self, position: ArrayLike, t: float) -> np.ndarray:
         p = np.asarray(position, dtype=float).reshape(3)
         t = float(t)
-        dt = t - self._t
-        if self._fast is None or dt > self.max_gap or dt < 0.0:
-            self._fast = p.copy()
-            self._slow = p.copy()
-            self._lf = self._ls = 0.0
-            self._t = self._t0 = t
+        est = self._est
+        if est is None or t - est.t > self.max_gap or t < est.t:
+            self._est = RateEstimator(p.copy(), t, self.tau_fast, self.tau_slow)
+            self._t0 = t
             self.velocity = np.zeros(3)
-            return self.velocity.copy()
-        if dt > 0.0:
-            kf = math.exp(-dt / self.tau_fast)
-            ks = math.exp(-dt / self.tau_slow)
-            self._fast += (1.0 - kf) * (p - self._fast)
-            self._slow += (1.0 - ks) * (p - self._slow)
-            self._lf = kf * (self._lf + dt)
-            self._ls = ks * (self._ls + dt)
-            self._t = t
-            gap = self._ls - self._lf
-            self.velocity = (self._fast - self._slow) / gap if gap > 1e-12 else np.zeros(3)
+        elif t > est.t:
+            v = est.update(p, t)
+            self.velocity = v if isinstance(v, np.ndarray) else np.zeros(3)
         return self.velocity.copy()
 
 
