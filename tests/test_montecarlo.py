@@ -203,3 +203,35 @@ def test_cli_montecarlo_text_and_errors():
     p = subprocess.run([sys.executable, "-m", "reactask.cli.main", "montecarlo", "stacking",
                         "--episodes", "0"], capture_output=True, text=True, check=False, timeout=60)
     assert p.returncode == 1 and "episodes" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_a_users_task_where_some_kinds_cannot_be_drawn(tmp_path):
+    """A two-arm hand-on with one object: nothing is ever at a finished target that nobody
+    works on, so "move away" finds no draw; the episode takes another kind instead of failing,
+    and asking for that kind alone is a clear error."""
+    import numpy as np
+
+    from reactask.eval.interventions import draw_intervention
+    from reactask.specs import load_task
+
+    p = tmp_path / "handover.yaml"
+    p.write_text("""
+name: handover
+objects:
+  part: {position: [-0.3, 0.2, 0.02]}
+robots:
+  A1:
+    home: [-0.25, -0.12, 0.3]
+    subtasks:
+      - {object: part, target: [0.0, 0.1, 0.02]}
+  A2:
+    home: [0.25, -0.12, 0.3]
+    start: {until: "at_target(A1.1) and at_home(A1.1)"}
+    subtasks:
+      - {object: part, target: [0.3, 0.2, 0.02]}
+""")
+    r = montecarlo(str(p), 10, 2, workers=1)
+    assert r["episodes"] == 10 and "move_away" not in r["interventions"]
+    assert r["method"]["success_rate"] == 1.0
+    with pytest.raises(ValueError, match="move_away"):
+        draw_intervention(load_task(p), np.random.default_rng(0), kind="move_away")

@@ -802,8 +802,12 @@ def montecarlo(
                   TextColumn("{task.completed}/{task.total} episodes"), TimeElapsedColumn(),
                   console=err, transient=True, disable=not err.is_terminal) as bar:
         job = bar.add_task("episodes", total=episodes)
-        data = run_mc(task, episodes, seed, world=world, workers=workers, max_time=max_time,
-                      progress=lambda done, total: bar.update(job, completed=done))
+        try:
+            data = run_mc(task, episodes, seed, world=world, workers=workers,
+                          max_time=max_time,
+                          progress=lambda done, total: bar.update(job, completed=done))
+        except ValueError as e:  # e.g. a user's task on which no intervention can be drawn
+            raise UserError(str(e)) from None
     if json_:
         _emit(data)
         return

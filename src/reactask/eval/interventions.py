@@ -572,19 +572,27 @@ def kinds_for(spec: TaskSpec) -> tuple[str, ...]:
 def draw_intervention(spec: TaskSpec, rng: np.random.Generator,
                       kind: str | None = None) -> tuple[str, dict]:
     """One random intervention for ``spec``: ``(kind, scenario dict)``. The kind is uniform
-    over :func:`kinds_for` unless given; the same generator state gives the same draw."""
+    over :func:`kinds_for` unless given; the same generator state gives the same draw.
+
+    A kind that finds no valid draw in ``TRIES`` tries (a user's task may have no object that
+    can be moved away, say) gives way to another kind drawn from those left; only when none is
+    left, or a given ``kind`` cannot be drawn, is it an error (ValueError)."""
     d = _Draw(spec, rng)
-    allowed = kinds_for(spec)
-    if kind is None:
-        kind = allowed[int(rng.integers(len(allowed)))]
-    elif kind not in allowed:
+    allowed = list(kinds_for(spec))
+    if kind is not None and kind not in allowed:
         raise ValueError(f"task {spec.name!r} allows the kinds {', '.join(allowed)}, not "
                          f"{kind!r}")
-    for _ in range(TRIES):
-        got = getattr(d, kind)()
-        if got is not None:
-            sc = {"name": f"mc-{kind}", "task": spec.name, "human": spec.humans[0].name,
-                  "description": got["description"], "steps": got["steps"]}
-            return kind, sc
-    raise RuntimeError(f"could not draw a valid {kind} intervention for {spec.name!r} in "
-                       f"{TRIES} tries")
+    left = [kind] if kind is not None else allowed
+    tried: list[str] = []
+    while left:
+        k = left[int(rng.integers(len(left)))] if kind is None else kind
+        for _ in range(TRIES):
+            got = getattr(d, k)()
+            if got is not None:
+                sc = {"name": f"mc-{k}", "task": spec.name, "human": spec.humans[0].name,
+                      "description": got["description"], "steps": got["steps"]}
+                return k, sc
+        tried.append(k)
+        left = [x for x in left if x != k]
+    raise ValueError(f"no valid intervention of the kinds {', '.join(tried)} could be drawn for "
+                     f"task {spec.name!r} in {TRIES} tries each")
