@@ -26,7 +26,7 @@ ALLOWED = {
 }
 CORE_THIRD_PARTY = {"numpy"}
 STDLIB_OK = {"__future__", "copy", "dataclasses", "enum", "itertools", "math", "re", "typing",
-             "collections"}
+             "collections", "numbers"}
 
 
 def imports(path: Path):
@@ -77,7 +77,7 @@ def test_public_api_of_the_core_is_locked():
     assert sorted(reactask.core.__all__) == sorted([
         "CoefficientMatrix", "CollabTerm", "Decision", "Engine", "EngineOptions", "EngineState",
         "ExprError",
-        "HumanSpec", "MatrixError", "Mode", "ModeSwitch", "ObjectSpec", "Observation",
+        "HumanSpec", "HumanView", "MatrixError", "Mode", "ModeSwitch", "ObjectSpec", "Observation",
         "ObservationError", "Pattern", "Phase", "Presence", "RobotSpec", "RobotState",
         "SpecError", "SubtaskSpec", "TABLE_I", "TaskModel", "TaskSpec", "Tick", "Tolerances",
         "TriggerParams", "builtin_matrix", "parse",

@@ -92,16 +92,22 @@ def test_pytrees_tree_follows_the_engine_on_stacking() -> None:
     assert result.success
     engine = Engine(spec)
     engine_seq = []
+    hold = spec.trigger.absent_hold
     for obs in observations:
         (d,) = engine.step(obs).decisions
-        assert d.mode is Mode.AM  # automatic mode throughout: no person in this episode
-        engine_seq.append((d.subtask, int(d.phase) if d.phase is not None else None))
+        # Automatic mode throughout, once the cell has been clear for absent_hold: no person
+        # in this episode.
+        assert (d.mode is Mode.AM) == (obs.time >= hold - 1e-9), (obs.time, d)
+        if d.mode is Mode.AM:
+            engine_seq.append((d.subtask, int(d.phase) if d.phase is not None else None))
     planner = build_tree(spec)
     tree_seq = []
     for obs in observations:
         ((agent, i, j),) = planner.step(obs)
         assert agent == "A1"
-        tree_seq.append((i, j))
+        assert (planner.outputs[0].mode == "AM") == (obs.time >= hold - 1e-9)
+        if planner.outputs[0].mode == "AM":
+            tree_seq.append((i, j))
     expected = [(i, j) for i in (1, 2, 3) for j in (1, 2, 3)] + [(None, None)]
     assert _compress(engine_seq) == expected
     assert _compress(tree_seq) == _compress(engine_seq)
@@ -130,15 +136,24 @@ def test_pytrees_tree_stops_while_a_human_moves_and_resumes() -> None:
         pos = dict(still)
         if hand is not None:
             pos["H"] = hand
-        return planner.step(engine.observation(t, pos))
+        return planner.step(engine.observation(
+            t, pos, humans={"H": "tracked" if hand is not None else "absent"}))
 
+    held = 0
+    while tick() is not None and planner.outputs[0].mode == "HM":  # the start: not clear yet
+        held += 1
+    assert held == pytest.approx(spec.trigger.absent_hold / 0.01, abs=1.01)
     assert tick() == [("A1", 1, 1)] and planner.outputs[0].mode == "AM"
     for n in range(10):  # 0.1 m/s > speed_on
         assert tick((0.001 * n, 0.5, 0.3)) == [("A1", 1, 1)]
         assert planner.outputs[0].mode == "HM"
-    for _ in range(int(spec.trigger.settle / 0.01) + 2):  # still for longer than settle
+    # Still: back to AM once the speed estimate has decayed and stayed low for settle (the
+    # engine's estimator, trigger.py), and no sooner than settle.
+    still_for = 0
+    while planner.outputs[0].mode == "HM" and still_for < 150:
         tick((0.009, 0.5, 0.3))
-    assert planner.outputs[0].mode == "AM"
+        still_for += 1
+    assert spec.trigger.settle / 0.01 <= still_for < 150
     assert tick((0.009, 0.5, 0.3)) == [("A1", 1, 1)]
 
 

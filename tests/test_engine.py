@@ -47,8 +47,14 @@ class Driver:
         self.poses = {r.name: r.home for r in spec.robots}
         self.poses.update({o.name: o.position for o in spec.objects if o.present})
         self.poses.update(poses)
-        self.t = 0.0
         self.humans = {}
+        # Every robot starts stopped until the person has been reported absent for
+        # trigger.absent_hold: the tests start once that is over.
+        self.t = -round(spec.trigger.absent_hold + 0.05, 6)
+        while self.t < -0.005:
+            self.tick()
+        assert all(d.mode is Mode.AM for d in self.tick(dt=0.005).decisions)
+        self.t = 0.0
 
     def tick(self, dt=0.01, **changes):
         self.t = round(self.t + dt, 6)
@@ -57,7 +63,11 @@ class Driver:
                 self.poses.pop(k, None)
             else:
                 self.poses[k] = v
-        obs = self.engine.observation(self.t, self.poses, humans=self.humans or None)
+        humans = dict(self.humans)
+        for h in self.engine.model.human_names:  # no pose, no word: the person is away
+            if h not in self.poses:
+                humans.setdefault(h, "absent")
+        obs = self.engine.observation(self.t, self.poses, humans=humans)
         return self.engine.step(obs)
 
     def d(self, tick, agent="A1"):
@@ -122,24 +132,35 @@ def test_start_gate_and_collaboration_wait():
     assert a2.phase is Phase.LEAVE
 
 
-def test_unknown_nan_and_stale_human_poses_stop_the_robots():
+def check_unknown_nan_and_stale_human_poses_stop_the_robots(engine_cls=Engine):
+    """From a still, tracked hand with the robot back in AM (so that a re-acquired hand, which
+    counts as moving anyway, cannot be what stops it): unknown, NaN and stale each stop it.
+    tests/test_failsafe_mutants.py runs this with each of those rules removed."""
     spec = one_robot()
     for setup in ("unknown", "nan", "stale"):
-        eng = Engine(spec)
-        poses = {"A1": HOME1, "B": (0.0, 0.2, 0.02), "C": (0.1, 0.2, 0.02), "H": (0, 1, 0.3)}
-        obs = eng.observation(0.01, poses, humans={"H": "absent"})
-        assert eng.step(obs).decisions[0].mode is Mode.AM
+        drv = Driver(spec)
+        drv.engine = engine_cls(spec)
+        drv.t = -1.0
+        for _ in range(100):  # the cell clear, then a hand that settles
+            drv.tick(H=(0.5, 0.5, 0.3) if drv.t > -0.5 else None)
+        d = drv.d(drv.tick(H=(0.5, 0.5, 0.3)))
+        assert d.mode is Mode.AM, setup
         if setup == "unknown":
-            obs = eng.observation(0.02, poses, humans={"H": Presence.UNKNOWN})
+            drv.humans = {"H": "unknown"}
+            tick = drv.tick()
         elif setup == "nan":
-            obs = eng.observation(0.02, {**poses, "H": (math.nan, 0, 0)})
+            tick = drv.tick(H=(math.nan, 0.5, 0.3))
         else:
-            obs = eng.observation(0.02, poses, stamps={"H": -1.0})
-        tick = eng.step(obs)
+            obs = drv.engine.observation(drv.t + 0.01, dict(drv.poses), stamps={"H": drv.t - 1})
+            tick = drv.engine.step(obs)
         d = tick.decisions[0]
-        assert (d.mode, d.reason) == (Mode.HM, "human-moving"), setup
+        assert (d.mode, d.reason) == (Mode.HM, "human-unknown"), setup
         assert d.target == HOME1  # holds where it stopped
         assert [s.to for s in tick.switches] == [Mode.HM]
+
+
+def test_unknown_nan_and_stale_human_poses_stop_the_robots():
+    check_unknown_nan_and_stale_human_poses_stop_the_robots()
 
 
 def test_a_person_who_stands_still_lets_the_robot_resume_and_one_who_leaves_too():

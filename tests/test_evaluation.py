@@ -149,7 +149,8 @@ def test_no_trigger_never_stops_and_presence_stops_for_a_still_person():
     _, none = _modes(spec, sc, EngineOptions(trigger="none"))
     assert none == []
     r, pres = _modes(spec, sc, EngineOptions(trigger="presence", cut_points=False))
-    assert pres and all(reason in ("human-moving", "resume") for _, _, reason in pres)
+    assert pres and all(reason in ("human-moving", "human-unknown", "resume", "start")
+                        for _, _, reason in pres)
     # stop-on-human resumes the interrupted phase: no cut-point is ever computed
     assert all(s.features is None for s in r.mode_switches)
 

@@ -23,6 +23,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from startup import clear_start
 from reactask.core import (CoefficientMatrix, Engine, MatrixError, Mode, ObjectSpec, Observation,
                            Phase, Presence, RobotSpec, SubtaskSpec, TaskSpec, TriggerParams,
                            builtin_matrix)
@@ -235,6 +236,7 @@ def streams(draw, task: str):
     spec, base = _base(task)
     n_humans = len(spec.humans)
     n_ent = base[0].shape[0]
+    human_rows = Engine(spec).model.human_idx
     start = draw(st.integers(0, len(base) - 1))
     t = draw(st.floats(0.0, 5.0))
     ticks = draw(st.lists(_tick_strategy(n_humans), min_size=30, max_size=80))
@@ -245,6 +247,9 @@ def streams(draw, task: str):
         t += dt
         p = base[cur].copy()
         valid = np.ones(n_ent, dtype=bool)
+        for h, pr in zip(human_rows, humans):
+            if pr is Presence.ABSENT:  # reported absent: no pose (one in the cell is a conflict)
+                valid[h] = False
         for ent, kind, v in perturb:
             e = ent % n_ent
             v = np.asarray(v)
@@ -276,7 +281,7 @@ def _check_invariants(spec, stream):
     n_rob = len(names)
     human_rows = engine.model.human_idx
     stop: list[tuple | None] = [None] * n_rob
-    mode = [Mode.AM] * n_rob
+    mode = [Mode.HM] * n_rob  # every robot starts stopped
     ticks = []
     for n, obs in enumerate(stream):
         tick = engine.step(obs)
@@ -289,8 +294,9 @@ def _check_invariants(spec, stream):
             pr is Presence.UNKNOWN or (pr is Presence.TRACKED and not finite[row])
             for pr, row in zip(obs.humans, human_rows))
         for k, d in enumerate(ds):
-            # Where the robot stops when it switches to HM at this tick.
-            if d.mode is Mode.HM and mode[k] is Mode.AM and finite[k]:
+            # Where the robot stops when it switches to HM at this tick (or, stopped without a
+            # known pose since the start, its first valid pose).
+            if d.mode is Mode.HM and (mode[k] is Mode.AM or stop[k] is None) and finite[k]:
                 stop[k] = tuple(obs.positions[k].tolist())
             switched = [s for s in tick.switches if s.agent == d.agent]
             assert len(switched) <= 1
@@ -373,14 +379,16 @@ def test_unperturbed_replay_makes_phases_advance(task):
     seen = set()
     t = 0.0
     present = set()
-    for p in base:
+    humans = tuple(Presence.ABSENT for _ in spec.humans)
+    rows = engine.model.human_idx
+    for n, p in enumerate([base[0]] * 7 + list(base)):  # 0.35 s to start: absent_hold
         t += 0.05
         valid = np.isfinite(p).all(axis=1)
+        valid[rows] = False  # absent: no pose
         present |= {engine.entities[k] for k in np.flatnonzero(valid)}
-        humans = tuple(Presence.ABSENT for _ in spec.humans)
         tick = engine.step(Observation(time=t, positions=p, valid=valid, humans=humans))
         for d in tick.decisions:
-            assert d.mode is Mode.AM
+            assert (d.mode is Mode.AM) == (n >= 6), (n, d)
             seen.add((d.agent, d.subtask, d.phase))
     for r in spec.robots:
         expected = {i for i, s in enumerate(r.subtasks, start=1) if s.object in present}
@@ -406,11 +414,15 @@ def test_cut_point_order_decision_matches_monitor():
     engine = Engine(_two_arms())
     home = {"A1": (-0.2, -0.1, 0.3), "A2": (0.2, -0.1, 0.3), "P": (-0.2, 0.2, 0.02),
             "Q": (0.2, 0.2, 0.02)}
-    engine.step(engine.observation(0.0, home))  # both approach their objects
-    engine.step(engine.observation(0.01, home, humans={"H": "unknown"}))  # both to HM
+    t = clear_start(engine, home)  # both approach their objects
+    engine.step(engine.observation(t + 0.01, home, humans={"H": "unknown"}))  # both to HM
     # The person has put Q into A2's hand, and left: A1 cuts back to approach (first entered
-    # at t = 0), A2 to manipulate (never entered, so it waits for A1's earlier cut-point).
-    tick = engine.step(engine.observation(0.02, dict(home, Q=home["A2"])))
+    # at the start), A2 to manipulate (never entered, so it waits for A1's earlier cut-point).
+    for n in range(2, 100):
+        tick = engine.step(engine.observation(t + 0.01 * n, dict(home, Q=home["A2"]),
+                                              humans={"H": "absent"}))
+        if tick.switches:
+            break
     cuts = {s.agent: (s.cut_subtask, s.cut_phase) for s in tick.switches}
     assert cuts == {"A1": (1, 1), "A2": (1, 2)}
     d2 = tick.decisions[1]

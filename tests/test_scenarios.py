@@ -36,7 +36,10 @@ def test_stacking_automatic_mode_runs_every_phase_in_order():
     assert r.success, r.failure
     # O4 and O5 are never added: three subtasks, each approach -> manipulate -> leave
     assert compress(r, "A1") == full(3)
-    assert r.mode_switches == []
+    # the only switch: out of the start's stop once the cell has been clear for absent_hold
+    hold = find_task("stacking").trigger.absent_hold
+    assert [(s.to, s.reason) for s in r.mode_switches] == [(Mode.AM, "start")]
+    assert r.mode_switches[0].time == pytest.approx(hold, abs=0.011)
 
 
 def test_assembly_automatic_mode_with_the_waits_of_fig4():
@@ -46,7 +49,7 @@ def test_assembly_automatic_mode_with_the_waits_of_fig4():
     assert compress(r, "A2") == full(3)
     seg = {a: r.segments(a) for a in ("A1", "A2")}
     # A2 waits at the start (r̄_2^0) until A1 has threaded the bar and is home
-    first = seg["A2"][0]
+    first = [s for s in seg["A2"] if s.mode == "AM"][0]  # after the start's stop
     a1_s2_leave_end = max(s.end for s in seg["A1"] if s.subtask == 2)
     assert (first.subtask, first.phase) == (0, "wait") and first.end >= a1_s2_leave_end - 5
     # A1 waits after S2 (r̄_1^2) until A2 has finished S1

@@ -359,11 +359,16 @@ def test_complete_truth_table_loads_and_is_used(tmp_path):
             pos[ents.index(o.name)] = o.position
     pos[ents.index("A1")] = spec.robots[0].home
     valid = np.isfinite(pos).all(axis=1)
-    d0 = engine.step(Observation(0.0, pos, valid, humans=(Presence.ABSENT,))).decisions[0]
-    assert (d0.subtask, d0.phase.label) == (1, "approach")
-    d1 = engine.step(Observation(0.01, pos, valid, humans=(Presence.UNKNOWN,))).decisions[0]
-    assert d1.mode is Mode.HM
-    tick = engine.step(Observation(0.02, pos, valid, humans=(Presence.ABSENT,)))
+    hold = spec.trigger.absent_hold
+    for t in np.arange(0.0, hold + 0.005, 0.01):  # the cell clear for absent_hold: A1 starts
+        d0 = engine.step(Observation(t, pos, valid, humans=(Presence.ABSENT,))).decisions[0]
+    assert (d0.mode, d0.subtask, d0.phase.label) == (Mode.AM, 1, "approach")
+    d1 = engine.step(Observation(hold + 0.01, pos, valid, humans=(Presence.UNKNOWN,)))
+    assert d1.decisions[0].mode is Mode.HM
+    for t in np.arange(hold + 0.02, 2 * hold + 0.015, 0.01):  # absent again, for absent_hold
+        tick = engine.step(Observation(t, pos, valid, humans=(Presence.ABSENT,)))
+        assert tick.decisions[0].mode is Mode.HM
+    tick = engine.step(Observation(2 * hold + 0.03, pos, valid, humans=(Presence.ABSENT,)))
     (sw,) = tick.switches
     assert sw.reason == "cut-point" and sw.features == (1, 1, 1, 0)
     assert sw.omega_h == (0, 0, 1) and sw.cut_phase == 3

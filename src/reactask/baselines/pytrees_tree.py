@@ -33,12 +33,11 @@ Leaves:
 * ``Start`` (only for robots with a ``start`` term) is RUNNING while r̄^{03} holds, reported as
   subtask 0, phase leave, like the engine; once it has opened it stays open (the engine, too,
   checks r̄^{03} only before the first subtask).
-* ``HumanMoving`` reads a flag computed once per tick by :meth:`PyTreesPlanner.step` with a
-  simple rule in the spirit of the engine's h_s: a human is moving when its hand speed, a finite
-  difference against the previous tick, exceeds ``trigger.speed_on``, and stays "moving" until
-  it has been below that for ``trigger.settle`` seconds; a hand that is UNKNOWN, invalid, or just
-  (re)acquired counts as moving (fail safe); an ABSENT human is not moving. (The engine uses
-  fast/slow EMAs with hysteresis, and also enters HM on invalid poses; the tree does neither.)
+* ``HumanMoving`` reads a flag computed once per tick by :meth:`PyTreesPlanner.step` with the
+  engine's own fail-safe reading of the observation (:mod:`reactask.core.presence`: unusable
+  rows, and each person ABSENT, TRACKED or UNKNOWN, moving or not): a cell builder would use the
+  same input rule whatever the planner. (The engine also enters HM on a robot's or its object's
+  invalid pose; the tree does not.)
 
 Shared state: the leaves read the current observation from a plain Python object
 (:class:`Shared`, one attribute lookup), not from the py_trees blackboard: a blackboard client
@@ -65,6 +64,7 @@ import py_trees
 from py_trees.common import ParallelPolicy, Status
 
 from ..core.model import FAR_AWAY, CompiledRobot, CompiledSubtask, Ctx, TaskModel
+from ..core.presence import HumanJudge, row_faults
 from ..core.task import TaskSpec
 from ..core.types import Observation, ObservationError, Presence
 
@@ -309,8 +309,8 @@ class PyTreesPlanner:
         sh.seen = {m.index[o.name] for o in self.spec.objects if o.present}
         sh.latest = {}
         sh.activations = 0
-        self._hand_prev: list[tuple[float, list[float]] | None] = [None] * len(m.human_idx)
-        self._last_fast = [-math.inf] * len(m.human_idx)
+        self._judges = [HumanJudge(self._trig) for _ in m.human_idx]
+        self._ticks = 0
         self.root.stop(Status.INVALID)
         for node in self.root.iterate():
             if isinstance(node, Start):
@@ -319,28 +319,15 @@ class PyTreesPlanner:
             out.subtask = out.phase = None
             out.target, out.grip, out.mode = tuple(cr.home), False, "AM"
 
-    def _human_moving(self, P: list, presence, bad, t: float) -> bool:
-        trig = self._trig
+    def _human_moving(self, P: list, presence, faults, t: float, gap: bool) -> bool:
         moving = False
         for h, idx in enumerate(self.model.human_idx):
             pr = presence[h] if presence is not None else Presence.TRACKED
-            if pr is Presence.ABSENT:
+            f = faults.get(idx)
+            seen, mv, _ = self._judges[h].judge(t, pr, P[idx] if f is None else None, f, gap)
+            if seen is not Presence.TRACKED:
                 P[idx] = FAR_AWAY
-                self._hand_prev[h] = None
-                continue
-            if pr is Presence.UNKNOWN or idx in bad:
-                P[idx] = FAR_AWAY
-                self._hand_prev[h] = None
-                self._last_fast[h] = t
-                moving = True
-                continue
-            prev = self._hand_prev[h]
-            p = P[idx]
-            if prev is None or t <= prev[0] or _dist(p, prev[1]) / (t - prev[0]) > trig.speed_on:
-                self._last_fast[h] = t
-            self._hand_prev[h] = (t, p)
-            if t - self._last_fast[h] < trig.settle:
-                moving = True
+            moving = moving or mv
         return moving
 
     def step(self, obs: Observation) -> list[tuple[str, int | None, int | None]]:
@@ -351,20 +338,24 @@ class PyTreesPlanner:
             raise ObservationError(f"positions has {pos.shape[0]} rows; this task has "
                                    f"{self._n_ent} entities")
         t = obs.time
+        if not t > sh.t:
+            raise ObservationError(f"time must increase: {t} after {sh.t}")
         P = pos.tolist()
-        finite = np.isfinite(pos).all(axis=1)
-        if obs.valid is None and finite.all():
-            bad: frozenset[int] | set[int] = frozenset()
-        else:
-            ok = finite if obs.valid is None else (finite & obs.valid)
-            bad = set(np.flatnonzero(~ok).tolist())
-            for b in bad:
-                P[b] = FAR_AWAY
+        Q = obs.orientations.tolist() if obs.orientations is not None else None
+        m = self.model
+        hr = range(m.n_robots, m.n_robots + len(m.human_idx))
+        faults = row_faults(P, obs.valid.tolist() if obs.valid is not None else None, Q,
+                            obs.stamps.tolist() if obs.stamps is not None else None, t,
+                            m.bounds, hr, self._trig.max_pose_age)
+        bad = {b for b in faults if b not in hr}
+        for b in bad:
+            P[b] = FAR_AWAY
         for o in self._optional:
             if o not in bad:
                 sh.seen.add(o)
-        sh.moving = self._human_moving(P, obs.humans, bad, t)
-        Q = obs.orientations.tolist() if obs.orientations is not None else None
+        gap = self._ticks > 0 and t - sh.t > self._trig.max_pose_age
+        self._ticks += 1
+        sh.moving = self._human_moving(P, obs.humans, faults, t, gap)
         sh.ctx = Ctx(P, Q)
         sh.t = t
         outs = self.outputs

@@ -94,11 +94,11 @@ def _is_scenario(name_or_path: str) -> bool:
 
     p = Path(name_or_path)
     if p.is_file():
-        import yaml
+        from ..specs.loader import read_document
 
-        try:
-            d = yaml.safe_load(p.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        try:  # with the loader's limits: a hostile file must not hang or crash this peek
+            d, _ = read_document(p, "")
+        except SpecError:
             return False  # the task loader reports the problem with its line
         return isinstance(d, dict) and "steps" in d and "robots" not in d
     return (not (TASKS_DIR / f"{name_or_path}.yaml").is_file()

@@ -6,6 +6,7 @@ Imports numpy and nothing that does I/O.
 from .engine import Engine, EngineOptions, EngineState, RobotState
 from .expr import ExprError, parse
 from .model import TaskModel
+from .presence import HumanView
 from .reaction import TABLE_I, CoefficientMatrix, MatrixError, builtin_matrix
 from .task import (CollabTerm, HumanSpec, ObjectSpec, Pattern, RobotSpec, SpecError,
                    SubtaskSpec, TaskSpec, Tolerances, TriggerParams)
@@ -14,7 +15,7 @@ from .types import (Decision, Mode, ModeSwitch, Observation, ObservationError, P
 
 __all__ = [
     "CoefficientMatrix", "CollabTerm", "Decision", "Engine", "EngineOptions", "EngineState", "ExprError",
-    "HumanSpec", "MatrixError", "Mode", "ModeSwitch", "ObjectSpec", "Observation",
+    "HumanSpec", "HumanView", "MatrixError", "Mode", "ModeSwitch", "ObjectSpec", "Observation",
     "ObservationError", "Pattern", "Phase", "Presence", "RobotSpec", "RobotState", "SpecError",
     "SubtaskSpec", "TABLE_I", "TaskModel", "TaskSpec", "Tick", "Tolerances", "TriggerParams",
     "builtin_matrix", "parse",

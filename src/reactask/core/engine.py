@@ -10,14 +10,15 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass, field
-from typing import Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
 from .model import ENGAGE_HYSTERESIS, FAR_AWAY, CompiledRobot, CompiledSubtask, Ctx, TaskModel
 from .monitor import environmental_features, monitor_at
+from .presence import HumanJudge, HumanView, row_faults
 from .task import TaskSpec
-from .trigger import HumanMotion, RateEstimator, contribution_trigger
+from .trigger import RateEstimator, contribution_trigger
 from .types import (Decision, Mode, ModeSwitch, Observation, ObservationError, Phase,
                     Presence, Tick)
 
@@ -63,7 +64,10 @@ class Cut:
 
 @dataclass
 class RobotState:
-    mode: Mode = Mode.AM
+    # Every robot starts stopped: the engine knows nothing of the cell before its first ticks,
+    # and the people count as absent only once that has lasted trigger.absent_hold (presence.py).
+    mode: Mode = Mode.HM
+    started: bool = False  # has been in AM (its first switch to AM is "start", not "resume")
     i: int = 0  # subtask; 0 is S^0, the start (Eq. 5)
     j: int = 3
     between: bool = True  # the leave of subtask i is complete; the next one has not started
@@ -88,7 +92,7 @@ class RobotState:
 @dataclass
 class EngineState:
     robots: list[RobotState]
-    humans: list[HumanMotion]
+    humans: list[HumanJudge]
     # object -> (activation number, target key, robot, subtask) of the subtask that last took it
     # on (Eq. 8's "latest target")
     latest_target: dict[int, tuple[int, tuple, int, int]] = field(default_factory=dict)
@@ -97,6 +101,22 @@ class EngineState:
     time: float = -_INF
     ticks: int = 0
     stalled_since: float | None = None  # every robot waiting on r̄, nobody in the cell (N16)
+
+
+def _numbers(what: str, value: Any, n: int) -> list[float]:
+    """``n`` real numbers for ``Engine.observation`` (NaN and ±inf pass: they make the row
+    unusable, not the observation malformed)."""
+    try:
+        if isinstance(value, (str, bytes)):
+            raise TypeError
+        out = [float(v) for v in value]
+        if any(isinstance(v, (bool, np.bool_)) for v in value):
+            raise TypeError
+    except (TypeError, ValueError, OverflowError):
+        raise ObservationError(f"{what}: expected {n} numbers, got {value!r:.60}") from None
+    if len(out) != n:
+        raise ObservationError(f"{what}: expected {n} numbers, got {len(out)}")
+    return out
 
 
 class Engine:
@@ -117,7 +137,8 @@ class Engine:
         m = self.model
         self._optional = [m.index[o.name] for o in spec.objects if not o.present]
         self._n_ent = len(m.entities)
-        self._human_rows = (m.n_robots, m.n_robots + len(m.human_names))
+        self._human_rows = range(m.n_robots, m.n_robots + len(m.human_names))
+        self._n_humans = len(m.human_names)
         self._tol = spec.tolerances
         self._trig = spec.trigger
         self._matrix = spec.reaction
@@ -126,13 +147,17 @@ class Engine:
     # -- public API ------------------------------------------------------------------------
 
     def reset(self) -> None:
-        """Back to the start of the task: every robot before its first subtask, in AM."""
+        """Back to the start of the task: every robot before its first subtask, stopped (HM)
+        until the cell is known to be clear (it resumes as after any stop)."""
         m = self.model
         self.state = EngineState(
-            robots=[RobotState() for _ in m.robots],
-            humans=[HumanMotion(self._trig) for _ in m.human_names],
+            # (trigger "none", the ablation that never stops for a person, starts in AM)
+            robots=[RobotState(mode=Mode.AM if self.options.trigger == "none" else Mode.HM,
+                               started=self.options.trigger == "none") for _ in m.robots],
+            humans=[HumanJudge(self._trig) for _ in m.human_names],
             seen={m.index[o.name] for o in self.spec.objects if o.present},
         )
+        self._views: list[tuple[Presence, bool, str]] = []
 
     def snapshot(self) -> EngineState:
         """A deep copy of the state (restore it with :meth:`restore`)."""
@@ -156,36 +181,66 @@ class Engine:
         stamps: Mapping[str, float] | None = None,
     ) -> Observation:
         """Build an observation by name. An entity missing from ``positions`` is invalid
-        (for an object with ``present: false``, not yet added); a human missing from ``humans``
-        is TRACKED if it has a position, else ABSENT."""
-        names = self.model.entities
-        unknown = set(positions) - set(names)
-        if unknown:
-            raise ObservationError(f"unknown entities {sorted(unknown)}; this task has {names}")
+        (for an object with ``present: false``, not yet added). A human missing from ``humans``
+        is TRACKED if it has a position, else UNKNOWN — never absent: only a person reported
+        absent is (see :mod:`reactask.core.presence`). A name the task does not know, or a
+        value of the wrong kind, raises :class:`ObservationError` naming it."""
+        m = self.model
+        names = m.entities
+        index = m.index
+        for what, given in (("positions", positions), ("orientations", orientations),
+                            ("stamps", stamps)):
+            if given is None:
+                continue
+            if not isinstance(given, Mapping):
+                raise ObservationError(f"{what} must map entity names to values, got "
+                                       f"{type(given).__name__}")
+            unknown = [str(k) for k in given if k not in index]
+            if unknown:
+                raise ObservationError(f"{what}: unknown entities {sorted(unknown)}; this task "
+                                       f"has {names}")
         pos = np.full((len(names), 3), np.nan)
         valid = np.zeros(len(names), dtype=bool)
-        for k, n in enumerate(names):
-            if n in positions:
-                pos[k] = positions[n]
-                valid[k] = True
+        for n, v in positions.items():
+            k = index[n]
+            pos[k] = _numbers(f"positions[{n!r}]", v, 3)
+            valid[k] = True
+        if humans is not None and not isinstance(humans, Mapping):
+            raise ObservationError(f"humans must map human names to a presence, got "
+                                   f"{type(humans).__name__}")
+        given_h = dict(humans or {})
+        extra = [str(h) for h in given_h if h not in m.human_names]
+        if extra:
+            raise ObservationError(f"humans: unknown humans {sorted(extra)}; this task has "
+                                   f"{m.human_names}")
         pres = []
-        for h in self.model.human_names:
-            p = (humans or {}).get(h)
+        for h in m.human_names:
+            p = given_h.get(h)
             if p is None:
-                p = Presence.TRACKED if h in positions else Presence.ABSENT
-            pres.append(Presence(p))
+                pres.append(Presence.TRACKED if h in positions else Presence.UNKNOWN)
+                continue
+            try:
+                pres.append(Presence(p))
+            except ValueError:
+                raise ObservationError(f"humans[{h!r}]: expected tracked, absent or unknown, "
+                                       f"got {p!r}") from None
         quat = None
         if orientations:
             quat = np.tile(np.array([1.0, 0.0, 0.0, 0.0]), (len(names), 1))
             for n, q in orientations.items():
-                quat[self.model.index[n]] = q
+                quat[index[n]] = _numbers(f"orientations[{n!r}]", q, 4)
         st = None
         if stamps:
             st = np.full(len(names), float(time))
-            for n, s in stamps.items():
-                st[self.model.index[n]] = s
-        return Observation(time=float(time), positions=pos, valid=valid, orientations=quat,
+            for n, v in stamps.items():
+                st[index[n]] = _numbers(f"stamps[{n!r}]", (v,), 1)[0]
+        return Observation(time=time, positions=pos, valid=valid, orientations=quat,
                            humans=tuple(pres), stamps=st)
+
+    def human_views(self) -> tuple[HumanView, ...]:
+        """How the last tick read each person (presence, moving, why): empty before the first
+        tick."""
+        return tuple(HumanView(n, *v) for n, v in zip(self.model.human_names, self._views))
 
     def monitor(self, agent: str) -> tuple[int, ...]:
         """m_k (Eq. 9) of one robot: one-hot at the phase it executes, zeros when idle."""
@@ -197,66 +252,85 @@ class Engine:
         return monitor_at(n, rs.i, rs.j)
 
     def step(self, obs: Observation) -> Tick:
-        """Advance one control tick: observation in, one decision per robot out."""
+        """Advance one control tick: observation in, one decision per robot out.
+
+        A malformed observation raises :class:`ObservationError` and changes nothing (not even
+        the engine's clock); a doubtful one never raises — see :mod:`reactask.core.presence`."""
         s = self.state
         m = self.model
-        t = obs.time
-        if obs.positions.shape[0] != self._n_ent:
-            raise ObservationError(f"positions has {obs.positions.shape[0]} rows; this task has "
-                                   f"{self._n_ent} entities {m.entities}")
-        if t <= s.time:
-            raise ObservationError(f"time must increase: {t} after {s.time}")
+        t = self._admit(obs)
+        trig = self._trig
+        max_age = trig.max_pose_age
+        gap = s.ticks > 0 and t - s.time > max_age
         s.time = t
         s.ticks += 1
-        pos = obs.positions
-        P = pos.tolist()
-        bad = self._bad_rows(pos, P, obs.valid)
-        h0, h1 = self._human_rows
-        bad_humans = ()
-        if bad:
+        P = obs.positions.tolist()
+        Q = obs.orientations.tolist() if obs.orientations is not None else None
+        faults = row_faults(P, obs.valid.tolist() if obs.valid is not None else None, Q,
+                            obs.stamps.tolist() if obs.stamps is not None else None, t,
+                            m.bounds, self._human_rows, max_age)
+        hr = self._human_rows
+        bad: set | frozenset = frozenset()
+        if faults:
+            # Humans are judged by their presence and pose below, not as missing dependencies
+            # of a subtask.
+            bad = {b for b in faults if b not in hr}
             for b in bad:
                 P[b] = FAR_AWAY
-            # Humans are judged by their presence and pose (h_s below), not as missing
-            # dependencies of a subtask.
-            bad_humans = [b for b in bad if h0 <= b < h1]
-            if bad_humans:
-                bad = bad.difference(bad_humans)
         if self._optional:
             for o in self._optional:
                 if o not in bad:
                     s.seen.add(o)
-        Q = obs.orientations.tolist() if obs.orientations is not None else None
         # h_s: any human moving, or unknown (Eq. 10 with the fail-safe reading).
         moving = False
         present = False
+        unknown = False
         presence = obs.humans
-        stamps = obs.stamps
-        max_age = self._trig.max_pose_age
+        views = []
         for h, idx in enumerate(m.human_idx):
-            pr = presence[h] if presence is not None else Presence.TRACKED
-            hm = s.humans[h]
-            if pr is Presence.ABSENT:
+            rep = presence[h] if presence is not None else Presence.TRACKED
+            f = faults.get(idx) if faults else None
+            v = s.humans[h].judge(t, rep, P[idx] if f is None else None, f, gap)
+            views.append(v)
+            pr = v[0]
+            if pr is not Presence.TRACKED:
                 P[idx] = FAR_AWAY
-                hm.absent()
-                continue
+                if pr is Presence.ABSENT:
+                    continue
+                unknown = True
             present = True
-            if (pr is Presence.UNKNOWN or idx in bad_humans
-                    or (stamps is not None and t - float(stamps[idx]) > max_age)):
-                P[idx] = FAR_AWAY
-                moving = hm.unknown(t) or moving
-            else:
-                moving = hm.update(P[idx], t) or moving
+            if v[1]:
+                moving = True
+        self._views = views
         E = None
         if m.uses_contact:
             E = [None if (rs.between or rs.j != 2) else cr.subtasks[rs.i - 1].engage_key
                  for rs, cr in zip(s.robots, m.robots)]
         ctx = Ctx(P, Q, E)
         switches: list[ModeSwitch] = []
-        decisions = tuple(self._robot(k, ctx, t, moving, present, bad, switches)
+        why = "human-unknown" if unknown else "human-moving"
+        decisions = tuple(self._robot(k, ctx, t, moving, why, present, bad, switches)
                           for k in range(m.n_robots))
         if m.n_robots > 1:
             self._stall(decisions, t, present or moving or bool(bad))
         return Tick(decisions, tuple(switches))
+
+    def _admit(self, obs: Observation) -> float:
+        """The checks that make an observation malformed for this task (ObservationError);
+        nothing is changed."""
+        if not isinstance(obs, Observation):
+            raise ObservationError(f"expected an Observation, got {type(obs).__name__}")
+        m = self.model
+        if obs.positions.shape[0] != self._n_ent:
+            raise ObservationError(f"positions has {obs.positions.shape[0]} rows; this task has "
+                                   f"{self._n_ent} entities {m.entities}")
+        if obs.humans is not None and len(obs.humans) != self._n_humans:
+            raise ObservationError(f"humans has {len(obs.humans)} presences; this task has "
+                                   f"{self._n_humans} humans {m.human_names}")
+        t = obs.time
+        if not t > self.state.time:
+            raise ObservationError(f"time must increase: {t} after {self.state.time}")
+        return t
 
     def _stall(self, decisions: tuple[Decision, ...], t: float, busy: bool) -> None:
         """N16: robots that all wait on each other's r̄ wait forever. When nobody is in the
@@ -294,29 +368,9 @@ class Engine:
             if d.waiting and (rs.between or rs.j != 1):
                 rs.released.add(("gate", rs.i) if rs.between else (rs.i, rs.j))
 
-    def _bad_rows(self, pos: np.ndarray, P: list, valid: np.ndarray | None) -> frozenset | set:
-        """Rows that are invalid or not finite. Small tasks scan the Python lists (cheaper than
-        three numpy calls); large ones ask numpy."""
-        if len(P) <= 64:
-            vl = valid.tolist() if valid is not None else None
-            bad = None
-            for i, p in enumerate(P):
-                x = p[0] + p[1] + p[2]
-                if x - x != 0.0 or (vl is not None and not vl[i]):  # NaN or inf, or invalid
-                    if bad is None:
-                        bad = set()
-                    bad.add(i)
-            return bad or frozenset()
-        ok = np.isfinite(pos).all(axis=1)
-        if valid is not None:
-            ok &= valid
-        if ok.all():
-            return frozenset()
-        return set(np.flatnonzero(~ok).tolist())
-
     # -- per robot ----------------------------------------------------------------------------
 
-    def _robot(self, k: int, ctx: Ctx, t: float, moving: bool, present: bool, bad,
+    def _robot(self, k: int, ctx: Ctx, t: float, moving: bool, why: str, present: bool, bad,
                switches: list) -> Decision:
         rs = self.state.robots[k]
         cr = self.model.robots[k]
@@ -328,7 +382,7 @@ class Engine:
             present = False
         if rs.mode is Mode.AM:
             if moving or invalid:
-                reason = "pose-invalid" if invalid else "human-moving"
+                reason = "pose-invalid" if invalid else why
                 self._enter_hm(cr, rs, ctx, t)
                 switches.append(ModeSwitch(cr.name, t, Mode.HM, reason))
                 return self._hold(cr, rs, reason)
@@ -345,12 +399,15 @@ class Engine:
             else:
                 rs.watch = None
             return d
+        if rs.stop is None:  # stopped since the start: hold where it is now
+            p = ctx.P[cr.idx]
+            rs.stop = tuple(p) if p is not FAR_AWAY else None
         h_e = False
         if present and not invalid and not rs.between:
             self._contributing(cr, rs, ctx, t)
             h_e = t - rs.hm_last_contrib < self._trig.settle
         if moving or invalid or h_e:
-            reason = ("pose-invalid" if invalid else "human-moving" if moving
+            reason = ("pose-invalid" if invalid else why if moving
                       else "human-contributing")
             return self._hold(cr, rs, reason)
         switches.append(self._cut_point(k, cr, rs, ctx, t))
@@ -408,6 +465,9 @@ class Engine:
         """HM -> AM: the cut-point j_k^* and the next subtask i_k^* (Eq. 11-13, Table I)."""
         rs.mode = Mode.AM
         rs.released.clear()
+        if not rs.started:
+            rs.started = True
+            return ModeSwitch(cr.name, t, Mode.AM, "start")
         if rs.between or not self.options.cut_points:
             return ModeSwitch(cr.name, t, Mode.AM, "resume")
         i = rs.i

@@ -56,6 +56,13 @@ class Call:
 
 Expr = Union[Const, Not, And, Or, Call]
 
+MAX_LENGTH = 2000
+"""The longest expression parsed, in characters (a shipped r̄ is under 100)."""
+
+MAX_NESTING = 32
+"""The deepest nesting of ``not`` and parentheses, together. The parser recurses once or more per
+level: ``not`` written 970 times would end in a RecursionError."""
+
 _TOKEN = re.compile(
     r"\s*(?:(?P<num>\d+(?![\w.]))|(?P<name>[A-Za-z_][\w]*(?:\.[\w]+)*)|(?P<op>[()!,&|¬∧∨]))"
 )
@@ -94,6 +101,7 @@ class _Parser:
         self.text = text
         self.toks = list(_tokens(text))
         self.i = 0
+        self.depth = 0
 
     def peek(self) -> tuple[str, str, int] | None:
         return self.toks[self.i] if self.i < len(self.toks) else None
@@ -135,11 +143,17 @@ class _Parser:
 
     def unary(self) -> Expr:
         kind, val, col = self.take()
-        if kind == "op" and val == "!":
-            return Not(self.unary())
-        if kind == "op" and val == "(":
-            e = self.or_()
-            self.expect(")")
+        if kind == "op" and val in ("!", "("):
+            self.depth += 1
+            if self.depth > MAX_NESTING:
+                raise ExprError(f"nested deeper than {MAX_NESTING} levels of not and "
+                                f"parentheses", col)
+            if val == "!":
+                e: Expr = Not(self.unary())
+            else:
+                e = self.or_()
+                self.expect(")")
+            self.depth -= 1
             return e
         if kind == "const":
             return Const(val == "true")
@@ -166,6 +180,8 @@ def parse(text: str) -> Expr:
     """Parse ``text`` into an expression tree; raise :class:`ExprError` on bad syntax."""
     if not isinstance(text, str):
         raise ExprError(f"expected a string expression, got {type(text).__name__}", 0)
+    if len(text) > MAX_LENGTH:
+        raise ExprError(f"longer than {MAX_LENGTH} characters", MAX_LENGTH)
     return _Parser(text).parse()
 
 

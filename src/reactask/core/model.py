@@ -30,6 +30,11 @@ FAR_AWAY: Vec3 = (1e9, 1e9, 1e9)  # where an absent human is: every distance to 
 # the hand, and a feature that switches at one threshold chatters (paper-notes N7). Predicates
 # about another agent's contact (near, far, touched, c) use the "still engaged" threshold.
 ENGAGE_HYSTERESIS = 2.0
+# m: how far beyond everything the spec places (table, fixtures, robots, objects, targets, the
+# people's start points) the cell reaches when ``workspace.bounds`` does not say. A pose outside
+# the cell is implausible (a tracker fault): a robot or an object there is invalid, a person
+# tracked there is unknown (reactask.core.presence).
+CELL_MARGIN = 1.0
 
 
 class Ctx:
@@ -232,6 +237,7 @@ class TaskModel:
         self.uses_contact = False  # some r̄ asks whether a robot is engaged with a point
         tol = spec.tolerances
         self.tol = tol
+        self.bounds = cell_bounds(spec)
         # Pass 1: geometry of every subtask (needed to resolve references in pass 2).
         self._geom: dict[tuple[str, int], tuple[PointFn, Vec3, Vec3, Vec3, int]] = {}
         for r in spec.robots:
@@ -289,7 +295,7 @@ class TaskModel:
         try:
             tree = E.parse(term.text)
         except E.ExprError as e:
-            raise self._SpecError(path, f"bad expression {term.text!r} at column "
+            raise self._SpecError(path, f"bad expression {_short(term.text)} at column "
                                         f"{e.column + 1}: {e.message}") from None
         deps: set[int] = set()
         compiled = self._compile(tree, k, deps, path, term.text)
@@ -313,7 +319,8 @@ class TaskModel:
         try:
             return self._call(e, k, deps)
         except _RefError as err:
-            raise self._SpecError(path, f"in {text!r} at column {e.column + 1}: {err}") from None
+            raise self._SpecError(path, f"in {_short(text)} at column {e.column + 1}: {err}"
+                                  ) from None
 
     def _call(self, e: E.Call, k: int, deps: set[int]) -> Tree:
         name, args = e.name, e.args
@@ -453,3 +460,56 @@ class TaskModel:
 
 class _RefError(Exception):
     pass
+
+
+def _short(text: str) -> str:
+    from .task import _short as short
+
+    return short(text)
+
+
+def cell_bounds(spec: "TaskSpec") -> tuple[Vec3, Vec3]:
+    """The cell as an axis-aligned box (lo, hi), metres: ``workspace.bounds: {min, max}``, or
+    everything the spec places, grown by :data:`CELL_MARGIN` on every side."""
+    from .task import SpecError, _vec
+
+    ws = spec.workspace if isinstance(spec.workspace, dict) else {}
+    given = ws.get("bounds")
+    if given is not None:
+        if not isinstance(given, dict) or set(given) != {"min", "max"}:
+            raise SpecError("workspace.bounds", "expected {min: [x, y, z], max: [x, y, z]}")
+        lo = _vec("workspace.bounds.min", given["min"])
+        hi = _vec("workspace.bounds.max", given["max"])
+        if not all(a < b for a, b in zip(lo, hi)):
+            raise SpecError("workspace.bounds", "min must be below max on every axis")
+        return lo, hi  # type: ignore[return-value]
+    pts: list[tuple[float, ...]] = []
+    for r in spec.robots:
+        pts.append(r.home)
+        if r.base is not None:
+            pts.append(r.base)
+        for st in r.subtasks:
+            if st.home is not None:
+                pts.append(st.home)
+            if st.relative_to is None:
+                pts.append(st.target)
+    for o in spec.objects:
+        half = max(o.size) / 2.0
+        pts += [tuple(v - half for v in o.position), tuple(v + half for v in o.position)]
+    for h in spec.humans:
+        if h.start is not None:
+            pts.append(h.start)
+    # The table and fixtures are not validated yet (free-form workspace): a malformed entry
+    # adds no point rather than failing here.
+    boxes = [ws.get("table")] + list((ws.get("fixtures") or {}).values()
+                                     if isinstance(ws.get("fixtures"), dict) else [])
+    for b in boxes:
+        try:
+            c = _vec("", b.get("center", b.get("position")))
+            half = [v / 2.0 for v in _vec("", b.get("size", (0.0, 0.0, 0.0)))]
+        except (SpecError, AttributeError):
+            continue
+        pts += [tuple(a - h for a, h in zip(c, half)), tuple(a + h for a, h in zip(c, half))]
+    lo = tuple(min(p[a] for p in pts) - CELL_MARGIN for a in range(3))
+    hi = tuple(max(p[a] for p in pts) + CELL_MARGIN for a in range(3))
+    return lo, hi  # type: ignore[return-value]

@@ -57,11 +57,18 @@ class Pattern(enum.Enum):
 def _vec(path: str, value: Any, n: int = 3) -> tuple[float, ...]:
     try:
         out = tuple(float(v) for v in value)
-    except (TypeError, ValueError):
-        raise SpecError(path, f"expected a list of {n} numbers, got {value!r}") from None
+    except (TypeError, ValueError, OverflowError):
+        raise SpecError(path, f"expected a list of {n} numbers, got {_short(value)}") from None
     if len(out) != n or not all(math.isfinite(v) for v in out):
-        raise SpecError(path, f"expected a list of {n} finite numbers, got {value!r}")
+        raise SpecError(path, f"expected a list of {n} finite numbers, got {_short(value)}")
     return out
+
+
+def _short(value: Any) -> str:
+    """A value for an error message: a 400-digit number or a 2000-character expression is not
+    worth printing whole on the one line of an error."""
+    text = repr(value)
+    return text if len(text) <= 80 else f"{text[:60]}... ({len(text)} characters)"
 
 
 def _quat(path: str, value: Any) -> Quat:
@@ -75,11 +82,53 @@ def _quat(path: str, value: Any) -> Quat:
 def _positive(path: str, value: Any) -> float:
     try:
         v = float(value)
-    except (TypeError, ValueError):
-        raise SpecError(path, f"expected a positive number, got {value!r}") from None
+    except (TypeError, ValueError, OverflowError):
+        raise SpecError(path, f"expected a positive number, got {_short(value)}") from None
     if not math.isfinite(v) or v <= 0:
-        raise SpecError(path, f"expected a positive number, got {value!r}")
+        raise SpecError(path, f"expected a positive number, got {_short(value)}")
     return v
+
+
+def _in_range(path: str, value: float, lo: float, hi: float, lo_open: bool, unit: str,
+              why: str) -> None:
+    """Refuse a setting outside the range in which the fail-safe rules still hold."""
+    if value < lo or (lo_open and value == lo) or value > hi:
+        left = "(" if lo_open else "["
+        raise SpecError(path, f"{value:g} is outside the safe range {left}{lo:g}, {hi:g}] "
+                              f"{unit}: {why}")
+
+
+# name -> (lo, hi, lo open, unit, what goes wrong outside). The ranges keep every rule that stops
+# a robot working: a setting outside them switches part of the safety off (docs: README, "Writing
+# a task"). They are deliberately generous; a cell that needs more is a cell to look at twice.
+# Where only a small value is unsafe (a wait that is given up too soon), the upper bound only
+# catches nonsense.
+TOLERANCE_RANGES: dict[str, tuple[float, float, bool, str, str]] = {
+    "engage": (0.0, 0.05, True, "m", "a wider one closes the gripper before it reaches the "
+               "object"),
+    "target": (0.0, 0.05, True, "m", "a wider one lets go of an object before it is in place"),
+    "home": (0.0, 0.10, True, "m", "a wider one starts the next subtask from anywhere"),
+    "contact": (0.01, 0.25, False, "m", "a hand on an object must be seen as touching it (f3)"),
+}
+
+TRIGGER_RANGES: dict[str, tuple[float, float, bool, str, str]] = {
+    "speed_on": (0.0, 0.25, True, "m/s", "a faster hand would count as still"),
+    "speed_off": (0.0, 0.25, True, "m/s", "a faster hand would count as still"),
+    "settle": (0.1, 3600.0, False, "s", "a shorter pause of the hand would resume the robots"),
+    "rate_eps": (0.0, 0.05, True, "m/s", "a person's contribution (h_e) would go unseen"),
+    "tau_fast": (0.005, 0.25, False, "s", "the speed estimate would lag a moving hand"),
+    "tau_slow": (0.01, 1.0, False, "s", "the speed estimate would lag a moving hand"),
+    "max_pose_age": (0.0, 0.5, True, "s", "an older pose says too little about where the "
+                     "person is now"),
+    "absent_hold": (0.1, 3600.0, False, "s", "a tracker that flickers between absent and "
+                    "tracked would resume the robots"),
+    "onset_distance": (0.002, 0.05, False, "m", "a hand could creep that far from where it "
+                       "settled while the robots run"),
+    "max_human_speed": (0.5, 10.0, False, "m/s", "a faster jump of a tracked pose is a "
+                        "tracker fault, never a person"),
+    "stall_release": (0.5, 1e9, False, "s", "robots waiting on one another would give up "
+                      "their waits at once"),
+}
 
 
 @dataclass(frozen=True)
@@ -87,7 +136,8 @@ class Tolerances:
     """The ε behind every Heaviside step of Eq. (3), in metres.
 
     Eq. (3) switches at exactly zero, which no measured distance ever reaches: each feature is
-    1 when its distance exceeds the tolerance of its kind.
+    1 when its distance exceeds the tolerance of its kind. Each must lie in
+    :data:`TOLERANCE_RANGES`.
     """
 
     engage: float = 0.01  # robot end effector to an object's grasp/contact point (d^{i1})
@@ -96,18 +146,21 @@ class Tolerances:
     contact: float = 0.06  # a human hand to an object (d_n^{ki}, f3, c(o)): hands are noisy
 
     def __post_init__(self) -> None:
-        for name in ("engage", "target", "home", "contact"):
-            object.__setattr__(self, name, _positive(f"tolerances.{name}", getattr(self, name)))
+        for name, (lo, hi, lo_open, unit, why) in TOLERANCE_RANGES.items():
+            v = _positive(f"tolerances.{name}", getattr(self, name))
+            _in_range(f"tolerances.{name}", v, lo, hi, lo_open, unit, why)
+            object.__setattr__(self, name, v)
 
 
 @dataclass(frozen=True)
 class TriggerParams:
-    """Parameters of the mode trigger of Eq. (10) and of its estimators.
+    """Parameters of the mode trigger of Eq. (10), of its estimators, and of the fail-safe
+    reading of the people (:mod:`reactask.core.presence`).
 
     Speeds and rates are estimated as the difference of a fast and a slow exponential moving
     average divided by their lag difference: it has the slope of a ramp and a fraction of the noise
     of a finite difference. Thresholds have hysteresis and a settle time so that a noisy pose does
-    not chatter the mode.
+    not chatter the mode. Each value must lie in :data:`TRIGGER_RANGES`.
     """
 
     speed_on: float = 0.05  # m/s: a human hand faster than this is moving (h_s = 1)
@@ -116,15 +169,22 @@ class TriggerParams:
     rate_eps: float = 0.01  # m/s: |φ̇| below this is no change (h_e)
     tau_fast: float = 0.08  # s
     tau_slow: float = 0.32  # s
-    max_pose_age: float = 0.5  # s: an older human pose is unknown, i.e. moving
+    max_pose_age: float = 0.5  # s: an older human pose, or a longer gap between ticks, is unknown
+    # s: a person reported absent counts as absent only once that has lasted this long
+    absent_hold: float = 0.3
+    # m: a settled hand this far from where it settled is moving, whatever its speed
+    onset_distance: float = 0.02
+    # m/s: a tracked pose that jumps faster than this (plus JUMP_SLACK) is a tracker fault
+    max_human_speed: float = 3.0
     # s: robots that all wait on one another's r̄ with nobody in the cell give their waits up
     # after this long (paper-notes N16)
     stall_release: float = 2.0
 
     def __post_init__(self) -> None:
-        for name in ("speed_on", "speed_off", "settle", "rate_eps", "tau_fast", "tau_slow",
-                     "max_pose_age", "stall_release"):
-            object.__setattr__(self, name, _positive(f"trigger.{name}", getattr(self, name)))
+        for name, (lo, hi, lo_open, unit, why) in TRIGGER_RANGES.items():
+            v = _positive(f"trigger.{name}", getattr(self, name))
+            _in_range(f"trigger.{name}", v, lo, hi, lo_open, unit, why)
+            object.__setattr__(self, name, v)
         if self.speed_off > self.speed_on:
             raise SpecError("trigger.speed_off", "must not exceed trigger.speed_on")
         if self.tau_fast >= self.tau_slow:
@@ -147,7 +207,7 @@ class CollabTerm:
         try:
             parse(self.text)
         except ExprError as e:
-            raise SpecError("", f"bad expression {self.text!r} at column {e.column + 1}: "
+            raise SpecError("", f"bad expression {_short(self.text)} at column {e.column + 1}: "
                                 f"{e.message}") from None
 
 

@@ -54,10 +54,14 @@ class HumanMotion:
 
     A hand that is (re)acquired counts as moving until it has been slow for ``settle`` seconds,
     so that a person walking in is never taken for a static one by a filter that has not yet
-    seen any motion.
+    seen any motion. Once settled, the hand is moving again as soon as the mean of its last
+    three poses is more than ``onset_distance`` from where it settled, whatever its speed: the
+    speed estimate needs 60-100 ms to see a fast start and never sees a creep below
+    ``speed_on``; the distance sees both (issue 10). ``why`` says which: "acquired", "moving",
+    "onset" or "still".
     """
 
-    __slots__ = ("p", "est", "moving", "last_fast", "speed")
+    __slots__ = ("p", "est", "moving", "last_fast", "speed", "recent", "anchor", "why")
 
     def __init__(self, params: TriggerParams) -> None:
         self.p = params
@@ -65,22 +69,36 @@ class HumanMotion:
         self.moving = False
         self.last_fast = -math.inf
         self.speed = 0.0
+        self.recent: list = []  # the last three poses (a mean over three ticks halves the noise)
+        self.anchor: tuple[float, float, float] | None = None  # where the hand settled
+        self.why = "absent"
+
+    def _forget(self) -> None:
+        self.est = None
+        self.recent = []
+        self.anchor = None
 
     def absent(self) -> bool:
-        self.est = None
+        self._forget()
         self.moving = False
         self.speed = 0.0
+        self.why = "absent"
         return False
 
     def unknown(self, t: float) -> bool:
-        self.est = None
+        self._forget()
         self.moving = True
         self.last_fast = t
         self.speed = math.inf
+        self.why = "unknown"
         return True
 
     def update(self, pos, t: float) -> bool:
         p = self.p
+        rec = self.recent
+        rec.append(pos)
+        if len(rec) > 3:
+            del rec[0]
         if self.est is None:
             self.est = (RateEstimator(pos[0], t, p.tau_fast, p.tau_slow),
                         RateEstimator(pos[1], t, p.tau_fast, p.tau_slow),
@@ -88,6 +106,8 @@ class HumanMotion:
             self.moving = True
             self.last_fast = t
             self.speed = 0.0
+            self.anchor = None
+            self.why = "acquired"
             return True
         ex, ey, ez = self.est
         v = math.sqrt(ex.update(pos[0], t) ** 2 + ey.update(pos[1], t) ** 2
@@ -95,10 +115,26 @@ class HumanMotion:
         self.speed = v
         if v > p.speed_on:
             self.moving = True
+            self.anchor = None
+            self.why = "moving"
         if v >= p.speed_off:
             self.last_fast = t
         elif self.moving and t - self.last_fast >= p.settle:
             self.moving = False
+            # The fast average, not the last pose: it has a quarter of a pose's noise.
+            self.anchor = (ex.fast, ey.fast, ez.fast)
+            self.why = "still"
+        if not self.moving and self.anchor is not None:
+            n = len(rec)
+            a = self.anchor
+            mx = sum(q[0] for q in rec) / n - a[0]
+            my = sum(q[1] for q in rec) / n - a[1]
+            mz = sum(q[2] for q in rec) / n - a[2]
+            if mx * mx + my * my + mz * mz > p.onset_distance * p.onset_distance:
+                self.moving = True
+                self.last_fast = t
+                self.anchor = None
+                self.why = "onset"
         return self.moving
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import enum
 import math
+import numbers
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -61,14 +62,19 @@ class Observation:
 
     Attributes:
         time: seconds, strictly increasing from tick to tick.
-        positions: (E, 3) positions in metres, world frame.
-        valid: (E,) bool, or None when every pose is valid. A row that is not finite is invalid
-            whatever this says.
-        orientations: (E, 4) unit quaternions (w, x, y, z), or None for identity everywhere. Only
-            used to place object handles.
+        positions: (E, 3) float positions in metres, world frame.
+        valid: (E,) bool, or None when every pose is valid. A row outside the cell's bounds
+            (NaN and ±inf included) is invalid whatever this says.
+        orientations: (E, 4) unit quaternions (w, x, y, z), or None for identity everywhere. Used
+            to place object handles; a row that is not a unit quaternion is invalid.
         humans: one Presence per human (``TaskModel.humans`` order), or None for all TRACKED.
         stamps: (E,) time at which each pose was measured, or None when all were measured at
-            ``time``. A human pose older than ``trigger.max_pose_age`` counts as unknown.
+            ``time``. A stamp that is not finite or later than ``time`` makes its row invalid; a
+            human pose older than ``trigger.max_pose_age`` counts as unknown.
+
+    How a row or a presence is used (the fail-safe rule) is :mod:`reactask.core.presence`.
+    A wrong type or shape raises :class:`ObservationError`; a doubtful value never does — it
+    makes its row unusable, and a doubtful person UNKNOWN (present and moving).
     """
 
     time: float
@@ -79,29 +85,65 @@ class Observation:
     stamps: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        if not isinstance(self.time, (int, float)) or not math.isfinite(self.time):
-            raise ObservationError(f"time must be a finite number of seconds, got {self.time!r}")
-        p = self.positions
-        if not isinstance(p, np.ndarray) or p.ndim != 2 or p.shape[1] != 3:
-            shape = getattr(p, "shape", type(p).__name__)
-            raise ObservationError(f"positions must be an (E, 3) array, got {shape}")
+        t = self.time
+        if isinstance(t, bool) or not isinstance(t, numbers.Real):
+            raise ObservationError(f"time must be a number of seconds, got {_short(t)}")
+        try:
+            t = float(t)
+        except (OverflowError, ValueError):
+            raise ObservationError(f"time must be a finite number of seconds, got {_short(t)}"
+                                   ) from None
+        if not math.isfinite(t):
+            raise ObservationError(f"time must be a finite number of seconds, got {t!r}")
+        object.__setattr__(self, "time", t)
+        p = _real_array("positions", self.positions, None, 3)
+        object.__setattr__(self, "positions", p)
         n = p.shape[0]
-        if self.valid is not None and (
-            not isinstance(self.valid, np.ndarray) or self.valid.shape != (n,)
-        ):
-            raise ObservationError(f"valid must be a bool array of shape ({n},)")
-        if self.orientations is not None and (
-            not isinstance(self.orientations, np.ndarray) or self.orientations.shape != (n, 4)
-        ):
-            raise ObservationError(f"orientations must be an array of shape ({n}, 4)")
-        if self.stamps is not None and (
-            not isinstance(self.stamps, np.ndarray) or self.stamps.shape != (n,)
-        ):
-            raise ObservationError(f"stamps must be an array of shape ({n},)")
+        if self.valid is not None:
+            v = self.valid
+            if not isinstance(v, np.ndarray) or v.dtype != np.bool_ or v.shape != (n,):
+                raise ObservationError(f"valid must be a bool array of shape ({n},), got "
+                                       f"{_describe(v)}")
+        if self.orientations is not None:
+            object.__setattr__(self, "orientations",
+                               _real_array("orientations", self.orientations, n, 4))
+        if self.stamps is not None:
+            object.__setattr__(self, "stamps", _real_array("stamps", self.stamps, n, None))
         if self.humans is not None:
+            if not isinstance(self.humans, tuple):
+                raise ObservationError(f"humans must be a tuple of Presence values, got "
+                                       f"{_describe(self.humans)}")
             for h in self.humans:
                 if not isinstance(h, Presence):
-                    raise ObservationError(f"humans must hold Presence values, got {h!r}")
+                    raise ObservationError(f"humans must hold Presence values, got "
+                                           f"{_short(h)}")
+
+
+def _short(value: object) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _describe(a: object) -> str:
+    if isinstance(a, np.ndarray):
+        return f"an array of dtype {a.dtype} and shape {a.shape}"
+    return type(a).__name__
+
+
+def _real_array(name: str, value: object, rows: int | None, cols: int | None) -> np.ndarray:
+    """``value`` as a float64 array of shape (rows, cols) (``cols`` None: 1-D), or
+    ObservationError. Only real numbers: a bool, complex, string or object array is refused,
+    not coerced."""
+    r = rows if rows is not None else "E"
+    want = f"({r}, {cols})" if cols else f"({r},)"
+    if not isinstance(value, np.ndarray) or value.dtype.kind not in "fiu":
+        raise ObservationError(f"{name} must be a float array of shape {want}, got "
+                               f"{_describe(value)}")
+    shape_ok = (value.ndim == 2 and value.shape[1] == cols) if cols else value.ndim == 1
+    if not shape_ok or (rows is not None and value.shape[0] != rows):
+        raise ObservationError(f"{name} must be a float array of shape {want}, got "
+                               f"{_describe(value)}")
+    return value if value.dtype == np.float64 else value.astype(np.float64)
 
 
 class Decision(NamedTuple):
@@ -120,8 +162,9 @@ class Decision(NamedTuple):
             home known.
         grip: the gripper should be closed.
         reason: why the robot is not simply executing its phase: "" normally, else one of
-            "human-moving", "human-contributing", "pose-invalid", "cut-point-order",
-            "done".
+            "human-moving", "human-unknown" (doubtful data about a person: present and moving,
+            :mod:`reactask.core.presence`), "human-contributing", "pose-invalid",
+            "cut-point-order", "done".
         withdraw: the approach carries the held object back to where it was grasped, to release
             it there (Eq. 16 with f4 = 1, f2 = 0).
     """

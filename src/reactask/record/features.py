@@ -8,8 +8,9 @@ One small pure function, used by the log's features channel and by
     λ3 = ||x_k - y_k^i||      the end effector to the leave/home point (ends leave)
     h  = min_n ||x_n - o_k^i|| the nearest human to the object (f3)
 
-Rows the engine cannot use (not finite, invalid, an absent/unknown/stale human) read as far
-away and give ``None``, as in the figures.
+Rows the engine cannot use (by :func:`reactask.core.presence.row_faults`: invalid, outside the
+cell, a bad orientation or stamp; and a person not reported tracked) read as far away and give
+``None``, as in the figures.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import math
 from typing import Any, Sequence
 
 from ..core.model import FAR_AWAY, Ctx, TaskModel
+from ..core.presence import row_faults
 from ..core.types import Decision, Observation, Presence
 
 __all__ = ["FEATURE_KEYS", "tick_features"]
@@ -34,19 +36,20 @@ def _r(x: float | None) -> float | None:
 
 def _ctx(model: TaskModel, obs: Observation, max_pose_age: float) -> tuple[Ctx, set[int]]:
     P = obs.positions.tolist()
-    valid = obs.valid.tolist() if obs.valid is not None else None
-    bad: set[int] = set()
-    for i, p in enumerate(P):
-        if not all(math.isfinite(v) for v in p) or (valid is not None and not valid[i]):
-            bad.add(i)
+    Q = obs.orientations.tolist() if obs.orientations is not None else None
+    hr = range(model.n_robots, model.n_robots + len(model.human_idx))
+    # The rows the engine cannot use, by the engine's own rule (core.presence); a person reads
+    # as far away unless reported tracked with a usable pose (the engine's judgement over time,
+    # an absence held or a jump, is not repeated here).
+    bad = set(row_faults(P, obs.valid.tolist() if obs.valid is not None else None, Q,
+                         obs.stamps.tolist() if obs.stamps is not None else None, obs.time,
+                         model.bounds, hr, max_pose_age))
     for h, idx in enumerate(model.human_idx):
-        pr = obs.humans[h] if obs.humans is not None else Presence.TRACKED
-        stale = obs.stamps is not None and obs.time - float(obs.stamps[idx]) > max_pose_age
-        if pr is not Presence.TRACKED or stale:
+        if (obs.humans[h] if obs.humans is not None else Presence.TRACKED) is not \
+                Presence.TRACKED:
             bad.add(idx)
     for b in bad:
         P[b] = FAR_AWAY
-    Q = obs.orientations.tolist() if obs.orientations is not None else None
     return Ctx(P, Q, None), bad
 
 

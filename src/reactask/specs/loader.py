@@ -7,6 +7,8 @@ who mistyped a key gets ``tasks/mine.yaml:14: at robots.A1.subtasks[2].tagret: u
 
 from __future__ import annotations
 
+import os
+import stat
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
@@ -18,37 +20,123 @@ from ..core.task import (CollabTerm, HumanSpec, ObjectSpec, RobotSpec, SpecError
                          SubtaskSpec, TaskSpec, Tolerances, TriggerParams)
 
 
+MAX_BYTES = 256 << 10
+"""The largest spec file read, in bytes; a bigger one is refused before it is parsed. A task
+spec is a few KB (the largest shipped one 5 KB), and PyYAML, in pure Python, takes about a second
+per MiB of short lines: 256 KiB keeps any file to a quarter of a second."""
+
+MAX_VALUES = 10_000
+"""The most values (keys, items, scalars) a file may hold, each expansion of an alias counted
+anew. The largest shipped task has about 340; a "billion laughs" file of nine lines of aliases
+expands to 10^9. PyYAML composes 10 000 values in about 0.2 s."""
+
+MAX_DEPTH = 64
+"""The deepest nesting of lists and mappings (a shipped spec nests 6). PyYAML's composer and
+:meth:`_Doc.build` recurse, so a deeper file would end in a RecursionError."""
+
+
+class _Composer(yaml.SafeLoader):
+    """PyYAML's composer, stopped at :data:`MAX_DEPTH` and :data:`MAX_VALUES` as it reads: it
+    recurses once a level, and takes 10 s for a flow list of 1 MiB. It notes each alias's line."""
+
+    def __init__(self, stream: str, alias_lines: dict[tuple[int, Any], int]) -> None:
+        super().__init__(stream)
+        self.depth = self.values = 0
+        self.alias_lines = alias_lines
+
+    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:
+        line = self.peek_event().start_mark.line + 1
+        self.values += 1
+        if self.values > MAX_VALUES:
+            raise SpecError("", f"more than {MAX_VALUES} values", line=line)
+        if self.check_event(yaml.AliasEvent):
+            self.alias_lines[id(parent), index] = line
+        if not self.check_event(yaml.CollectionStartEvent):
+            return super().compose_node(parent, index)
+        self.depth += 1
+        if self.depth > MAX_DEPTH:
+            raise SpecError("", f"nested deeper than {MAX_DEPTH} levels", line=line)
+        node = super().compose_node(parent, index)
+        self.depth -= 1
+        return node
+
+
 class _Doc:
     """Plain data from YAML plus the line of every path in it."""
 
     def __init__(self, file: str) -> None:
         self.file = file
         self.lines: dict[str, int] = {}
+        # (id of the parent node, item index or key node) -> line of an alias written there: an
+        # alias composes to the very node of its anchor, whose mark is the anchor's
+        self.alias_lines: dict[tuple[int, Any], int] = {}
+        self.values = 0
+        self.open: set[int] = set()  # the collections on the path being built
 
-    def build(self, node: yaml.Node, path: str, line: int | None = None) -> Any:
+    def build(self, node: yaml.Node, path: str, line: int | None = None,
+              alias: tuple[str, int] | None = None) -> Any:
+        """``alias``: the path and line of the outermost alias this node is built through."""
         # A field's line is its key's line (a block value starts on the next one).
-        self.lines[path] = line or node.start_mark.line + 1
-        if isinstance(node, yaml.MappingNode):
-            _LOADER.flatten_mapping(node)  # YAML merge keys (<<)
-            out: dict[str, Any] = {}
-            for k, v in node.value:
-                key = self._scalar(k)
-                if not isinstance(key, (str, int)):
-                    raise SpecError(path, f"keys must be names, got {key!r}", file=self.file,
-                                    line=k.start_mark.line + 1)
-                key = str(key)
-                if key in out:
-                    raise SpecError(_join(path, key), "this key appears twice",
-                                    file=self.file, line=k.start_mark.line + 1)
-                out[key] = self.build(v, _join(path, key), k.start_mark.line + 1)
-            return out
+        line = line or node.start_mark.line + 1
+        self.lines[path] = line
+        # Aliases are expanded here, each use a full copy: nine lines of nested aliases make
+        # 10^9 values (a "billion laughs"), and an alias inside its own anchor is a cycle.
+        self.values += 1
+        if self.values > MAX_VALUES:
+            where, at = alias or (path, line)
+            raise SpecError(where, f"more than {MAX_VALUES} values (YAML aliases expand too far)",
+                            line=at)
+        if not isinstance(node, yaml.CollectionNode):
+            return self._scalar(node, path, line)
+        if id(node) in self.open:
+            raise SpecError(path, "an alias refers to itself", line=line)
+        if len(self.open) >= MAX_DEPTH:  # the composer saw to the rest: aliases nest this deep
+            where, at = alias or (path, line)
+            raise SpecError(where, f"nested deeper than {MAX_DEPTH} levels", line=at)
+        self.open.add(id(node))
+        try:
+            return self._collection(node, path, alias)
+        finally:
+            self.open.discard(id(node))
+
+    def _collection(self, node: yaml.CollectionNode, path: str,
+                    alias: tuple[str, int] | None) -> Any:
         if isinstance(node, yaml.SequenceNode):
-            return [self.build(v, f"{path}[{n}]") for n, v in enumerate(node.value, start=1)]
-        return self._scalar(node)
+            items = []
+            for n, v in enumerate(node.value, start=1):
+                p, at = f"{path}[{n}]", self.alias_lines.get((id(node), n - 1))
+                items.append(self.build(v, p, at, alias or (at and (p, at))))
+            return items
+        _LOADER.flatten_mapping(node)  # YAML merge keys (<<)
+        out: dict[str, Any] = {}
+        for k, v in node.value:
+            kl = k.start_mark.line + 1
+            key = self._scalar(k, path, kl)  # a list comes back empty (PyYAML fills it later)
+            if not isinstance(key, (str, int)):
+                raise SpecError(path, f"keys must be names, got {_kind(key)}", line=kl)
+            key = str(key)
+            p = _join(path, key)
+            if key in out:
+                raise SpecError(p, "this key appears twice", line=kl)
+            at = self.alias_lines.get((id(node), k))
+            out[key] = self.build(v, p, at or kl, alias or (at and (p, at)))
+        return out
 
     @staticmethod
-    def _scalar(node: yaml.Node) -> Any:
-        return yaml.SafeLoader.construct_object(_LOADER, node)  # type: ignore[arg-type]
+    def _scalar(node: yaml.Node, path: str, line: int) -> Any:
+        try:
+            v = yaml.SafeLoader.construct_object(_LOADER, node)  # type: ignore[arg-type]
+            if type(v) is int:
+                float(v)  # every number is used as a float: 10^400 overflows it
+        except OverflowError:
+            raise SpecError(path, "number out of range", line=line) from None
+        except (ValueError, KeyError) as e:  # 4300 digits or more, !!int abc, !!bool maybe
+            if node.value.lstrip("+-").replace("_", "").isdigit():
+                raise SpecError(path, "number out of range", line=line) from None
+            why = f": {e}" if isinstance(e, ValueError) else ""  # e.g. month must be in 1..12
+            raise SpecError(path, f"cannot read {node.value!r} as "
+                                  f"{node.tag.rsplit(':', 1)[-1]}{why}", line=line) from None
+        return v
 
     def line(self, path: str) -> int | None:
         return nearest_line(self.lines, path)
@@ -272,24 +360,52 @@ def _yaml_error(e: yaml.YAMLError, file: str) -> SpecError:
                      line=mark.line + 1 if mark else None)
 
 
+def _read(p: Path, file: str) -> bytes:
+    # A fifo or a device never ends (or blocks the open), a directory is no spec: look before
+    # opening, and again at what was opened, in case the path was swapped in between.
+    def refuse(reason: str) -> SpecError:
+        return SpecError("", reason, file=file)
+
+    try:
+        if not stat.S_ISREG(os.stat(p).st_mode):
+            raise refuse("not a regular file")
+        with open(os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0)), "rb") as f:
+            st = os.fstat(f.fileno())
+            if not stat.S_ISREG(st.st_mode):
+                raise refuse("not a regular file")
+            data = f.read(MAX_BYTES + 1) if st.st_size <= MAX_BYTES else b""
+    except OSError as e:
+        raise SpecError("", f"cannot read the file: {e.strerror or e}", file=file) from None
+    size = max(st.st_size, len(data))  # it may grow while read
+    if size > MAX_BYTES:
+        raise refuse(f"file of {size} bytes is larger than the {MAX_BYTES >> 10} KiB limit")
+    return data
+
+
 def read_document(path: str | Path, empty: str) -> tuple[Any, "_Doc"]:
     """Parse a YAML file into plain data plus the line of every field path in it.
 
     Raises :class:`SpecError` with the file (and the line, where YAML knows it) when the file
-    cannot be read, is not UTF-8, is not YAML, or is empty (``empty`` says what it should hold).
+    cannot be read, is not a regular file, is larger than :data:`MAX_BYTES`, is not UTF-8, is
+    not YAML, is empty (``empty`` says what it should hold), or holds a number out of float's
+    range or more than :data:`MAX_VALUES` values or :data:`MAX_DEPTH` levels.
     """
     p = Path(path)
     file = str(p)
+    data = _read(p, file)
     try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as e:
-        raise SpecError("", f"cannot read the file: {e.strerror or e}", file=file) from None
+        text = data.decode("utf-8")
     except UnicodeDecodeError as e:
-        line = p.read_bytes()[: e.start].count(b"\n") + 1
+        line = data[: e.start].count(b"\n") + 1
         raise SpecError("", "the file is not UTF-8 text", file=file, line=line) from None
+    text = text.replace("\r\n", "\n").replace("\r", "\n")  # as read_text() gave it
     doc = _Doc(file)
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        loader = _Composer(text, doc.alias_lines)
+        try:
+            node = loader.get_single_node()
+        finally:
+            loader.dispose()
         if node is None:
             raise SpecError("", f"the file is empty; {empty}", file=file)
         return doc.build(node, ""), doc

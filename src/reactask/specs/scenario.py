@@ -18,6 +18,7 @@ The same scenario files run in every world (reactask.worlds).
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
@@ -98,6 +99,20 @@ def _err(path: str, msg: str) -> SpecError:
     return SpecError(path, msg)
 
 
+def _real(v: Any) -> bool:
+    # A number float() converts and a run can use: not a word or a list (float() raises), not
+    # 10**400 (an OverflowError: the loader refuses it in a file, not in Python data), not inf
+    # or nan (a wait or a move that never ends; nan fails every comparison)
+    return (isinstance(v, (int, float)) and not isinstance(v, bool)
+            and -sys.float_info.max <= v <= sys.float_info.max)
+
+
+def _speed(v: Any, path: str) -> float:
+    if not (_real(v) and v > 0):
+        raise _err(path, f"expected a speed in m/s (a number > 0), got {v!r}")
+    return float(v)
+
+
 def _trigger(v: Any, path: str) -> Trigger:
     if v is None:
         return Trigger(after=0.0)
@@ -140,12 +155,13 @@ def _action(v: Any, path: str) -> Action:
                          f"speed), got {sorted(v)}")
     kind = keys[0]
     arg = v[kind]
-    if kind == "wait" and not (isinstance(arg, (int, float)) and arg >= 0):
+    if kind == "wait" and not (_real(arg) and arg >= 0):
         raise _err(f"{path}.wait", f"expected seconds >= 0, got {arg!r}")
-    if kind == "move" and not (isinstance(arg, str) or (isinstance(arg, list) and len(arg) == 3)):
+    if kind == "move" and not (isinstance(arg, str) or (isinstance(arg, list) and len(arg) == 3
+                                                        and all(map(_real, arg)))):
         raise _err(f"{path}.move", f"expected an object, obj.handle, ROBOT.i.target or "
                                    f"[x, y, z], got {arg!r}")
-    return Action(kind, arg, float(speed) if speed is not None else None)
+    return Action(kind, arg, _speed(speed, f"{path}.speed") if speed is not None else None)
 
 
 def scenario_from_data(d: Any, source: str | None = None) -> Scenario:
@@ -170,7 +186,7 @@ def scenario_from_data(d: Any, source: str | None = None) -> Scenario:
     expect = Expectation(cut=tuple(e.get("cut", ())), success=bool(e.get("success", True)))
     return Scenario(name=str(d["name"]), task=str(d["task"]), steps=tuple(steps),
                     human=d.get("human"), description=str(d.get("description", "")),
-                    paper=str(d.get("paper", "")), speed=float(d.get("speed", 0.4)),
+                    paper=str(d.get("paper", "")), speed=_speed(d.get("speed", 0.4), "speed"),
                     expect=expect, rows=_rows(d.get("rows")), source=source)
 
 
