@@ -279,9 +279,12 @@ def _flood():
             "A1": {"p": [10 ** 400, 0, 0]}}}).encode(), "bad-field"),
         (lambda i: json.dumps({"schema": sch, "time": 1e9 + i, "seq": "one",
                                "poses": {}}).encode(), "bad-field"),
-        # the time of the one observation accepted so far: never a publisher restart
+        # the time of the one observation accepted so far: never a publisher restart (and
+        # "absent": a refused message that reports a person would hold the robots for
+        # trigger.absent_hold by design, see test_wire_failsafe)
         (lambda i: json.dumps({"schema": sch, "time": 0.0, "poses": {
-            "A1": {"p": [0, 0, 0]}}}).encode(), "time-not-increasing"),
+            "A1": {"p": [0, 0, 0]}}, "humans": {"H": "absent"}}).encode(),
+         "time-not-increasing"),
     ]
     out = []
     for i in range(9_990):
@@ -303,7 +306,10 @@ def test_a_flood_of_malformed_messages_is_counted_and_changes_nothing():
     with serve("stacking", "flood") as s, \
             RobotClient("flood", port=s.port, agents=["A1"], block=True) as c:
         world = KinematicWorld(spec)
-        observe(c, engine, world.observe(), 0)
+        local = Engine(spec)  # the same engine, without the flood
+        obs = world.observe()
+        local.step(obs)
+        observe(c, engine, obs, 0)
         c.wait_decisions(0, DEADLINE)
         for payload, _ in flood:
             c.publish_raw(payload)
@@ -313,12 +319,14 @@ def test_a_flood_of_malformed_messages_is_counted_and_changes_nothing():
         assert st["rejected"] == 10_000 and st["ticks"] == 1
         # Still serving, with the engine where it was.
         world.step([c.decisions()["A1"]])
-        observe(c, engine, world.observe(), 1)
+        obs = world.observe()
+        observe(c, engine, obs, 1)
         d = c.wait_decisions(1, DEADLINE)["A1"]
-        assert d.mode is Mode.AM
-        # A NaN pose is not refused: the engine itself stops the robot (pose-invalid).
-        c.publish_raw(f'{{"schema": "{OBSERVATION_SCHEMA}", "time": 5.0, "seq": 2, "poses": '
-                      f'{{"A1": {{"p": [NaN, 0, 0]}}}}}}')
+        assert d == local.step(obs).decisions[0]
+        # A NaN pose is not refused: the engine itself stops the robot (pose-invalid). (Its
+        # time follows the last one: a time seconds ahead of a fresh node is refused.)
+        c.publish_raw(f'{{"schema": "{OBSERVATION_SCHEMA}", "time": {obs.time + 0.01!r}, '
+                      f'"seq": 2, "poses": {{"A1": {{"p": [NaN, 0, 0]}}}}}}')
         d = c.wait_decisions(2, DEADLINE)["A1"]
         assert d.mode is Mode.HM and d.reason == "pose-invalid"
     assert s.final["rejected"] == 10_000 and s.final["ticks"] == 3
@@ -435,4 +443,6 @@ def test_an_observation_sent_whole_keeps_a_poseless_human_tracked_not_absent():
     back, _ = decode_observation(
         encode_observation_of(bare, engine.entities, humans=engine.model.human_names), engine)
     assert back.humans == (Presence.TRACKED,)
-    assert engine.step(back).decisions[0].reason == "human-moving"
+    d = engine.step(back).decisions[0]
+    # "human-unknown" once the engine's presence rule (issue 10) names the doubt apart
+    assert d.mode is Mode.HM and d.reason in ("human-moving", "human-unknown")

@@ -20,7 +20,7 @@ Default network: with ``config=None`` the node opens a router-mode session that 
 (:func:`reactask.deploy.session.loopback_config`); clients connect to it. Give a Zenoh JSON5 file
 (or a ``zenoh.Config``) as ``config`` for anything else: other interfaces, TLS, access control.
 
-Never unsafe, never down:
+Fail safe (a second layer, not a safety-rated function: docs/deploy.md), never down:
 
 * **Watchdog.** A thread checks the age of the newest *accepted* observation (wall clock since it
   was received). Before the first one, or once it is older than ``max_age`` (0.2 s), the node
@@ -34,13 +34,32 @@ Never unsafe, never down:
   message that does not decode (:class:`SchemaError`), does not fit the task
   (:class:`ObservationError`) or does not move time forward is rejected, counted in
   ``status()["reasons"]`` under one of :data:`REJECT_REASONS`, and changes nothing.
+* **Time must move as the wall clock does.** While the node is fresh (an observation accepted
+  within ``max_age``), an observation whose time is not after the last accepted one's is
+  rejected (``time-not-increasing``), and so is one whose time is ahead of it by more than the
+  wall time elapsed since it plus :data:`MAX_LEAD` (``time-ahead``): one message from a clock
+  far ahead can neither take the cell over nor lock the real stream out (it would otherwise
+  make every later observation look old). Each step is compared with the last accepted one,
+  so a replay faster than real time (``--speed 0``) passes.
 * **A restarted publisher is picked up** (see :meth:`ReactaskNode._restart`): an observation
-  whose time is *earlier* than the last accepted one is taken as a new time base only once the
-  node has gone stale (nothing accepted for ``max_age``, so the watchdog already holds every
-  robot). The engine keeps its state, and its clock continues from the last tick plus the wall
-  time since it (an offset added to the publisher's time). While the node is fresh, a
-  backwards time is rejected (``time-not-increasing``): a second, out-of-date publisher cannot
-  take over a cell that is being served.
+  whose time went back, or jumped ahead by more than the elapsed wall time plus ``MAX_LEAD``,
+  is taken as a new time base only once the node has gone stale (nothing accepted for
+  ``max_age``, so the watchdog already holds every robot). The engine keeps its state, and its
+  clock continues from the last tick plus the wall time since it (an offset added to the
+  publisher's time). A second, out-of-date or far-ahead publisher cannot take over a cell
+  that is being served.
+* **Several publishers: any report of a person wins.** A cell has one authoritative source of
+  observations, or several whose reports of people are merged so that presence wins. A report
+  in an accepted observation reaches the engine, whose own rule holds an absence for
+  ``trigger.absent_hold`` after the last report of presence (engine time). A report in a
+  message the engine never steps on — decoded, but refused for its time
+  (``time-not-increasing``, ``time-ahead``) — is the node's: it remembers, per human, the wall
+  time of the last such message that reported the human not absent (tracked or unknown), and
+  an accepted observation that reports the human absent within ``trigger.absent_hold`` seconds
+  (wall clock) after it is stepped with that human UNKNOWN (present and moving: every robot in
+  HM), counted in ``presence_overrides``. So a second source that says "nobody here" never
+  lets a robot move while another source sees a person, also when the other's clock makes all
+  its messages refused.
 
 The engine is guarded by one lock: Zenoh callbacks run on Zenoh's threads, the watchdog on its
 own. Recorders (``.tick(obs, tick, engine)``, ``.close()``, e.g. :mod:`reactask.record`) are
@@ -60,7 +79,7 @@ from typing import Any, Iterable
 
 from ..core.engine import Engine, EngineOptions
 from ..core.task import TaskSpec
-from ..core.types import Decision, Observation, ObservationError, Tick
+from ..core.types import Decision, Observation, ObservationError, Presence, Tick
 from .schema import (MAX_MESSAGE_BYTES, SchemaError, decode_observation, encode_decision,
                      modes_dict, monitor_dict, stop_decision)
 from .session import DEFAULT_PORT, cell_prefix, check_name, loopback_config, open_session
@@ -70,6 +89,13 @@ STOP_RATE_HZ = 20.0
 NO_OBSERVATION = "no-observation"
 STALE_OBSERVATION = "stale-observation"
 WATCHDOG_REASONS = (NO_OBSERVATION, STALE_OBSERVATION)
+
+# s: how far an observation's time may run ahead of the last accepted one beyond the wall time
+# elapsed between them (while the node is fresh). Zenoh batches messages and this VM stalls for
+# 30-95 ms twice a second, so arrival times lag publisher times by up to ~0.1 s, and a publisher
+# whose own thread stalled sends a late burst; 1 s is ten times that, and still far below
+# anything a wrong clock (a +1e6 s jump, a stamp in another epoch) produces.
+MAX_LEAD = 1.0
 
 #: Why an observation was rejected (the keys of ``status()["reasons"]``).
 REJECT_REASONS = {
@@ -81,6 +107,8 @@ REJECT_REASONS = {
     "unknown-entity": "a pose or presence for a name the task does not have",
     "bad-field": "another field of the wrong type or shape",
     "time-not-increasing": "'time' not after the last accepted observation's",
+    "time-ahead": f"'time' ahead of the last accepted observation's by more than the wall time "
+                  f"since it plus {MAX_LEAD:g} s (while the node is fresh)",
     "observation-error": "the engine refused the observation",
     "engine-error": "the engine failed on the observation (every robot is stopped)",
     "malformed": "anything else that made decoding fail",
@@ -141,6 +169,7 @@ class ReactaskNode:
         for r in self.robots:
             check_name(r, "robot")
         self._robot_rows = [self.engine.model.index[r] for r in self.robots]
+        self._bounds = self.engine.model.bounds  # the cell
         self.recorders = list(recorders)
         self._clock = _time.monotonic
         self._lock = threading.Lock()
@@ -161,6 +190,11 @@ class ReactaskNode:
         self._offset = 0.0  # engine time = publisher time + offset (changes on a restart)
         self._hold: dict[str, tuple[float, float, float] | None] = {r: None for r in self.robots}
         self._grip: dict[str, bool] = {r: False for r in self.robots}
+        # the merge of several sources: per human, the wall clock (monotonic) of the last
+        # message refused for its time (the engine never saw it) that reported them not absent
+        self._reported: list[float | None] = [None] * len(self.engine.model.human_names)
+        self.absent_hold = spec.trigger.absent_hold
+        self.presence_overrides = 0
 
         self.session = open_session(config if config is not None
                                     else loopback_config(port, listen=True))
@@ -227,16 +261,22 @@ class ReactaskNode:
             return self._reject("malformed", f"{type(e).__name__}: {e}")
         t_pub = obs.time
         t = t_pub + self._offset
-        if not t > self.engine.state.time:
+        late = not t > self.engine.state.time
+        ahead = (not late and self._last_accept is not None
+                 and t_pub - self._last_pub_time > now - self._last_accept + MAX_LEAD)
+        if late or ahead:
             if not self._restart(t_pub, now):
+                # The engine never sees this message: its report of a person is the merge's.
+                self._note_presence(obs, now)
                 age = now - (self._last_accept if self._last_accept is not None else now)
-                return self._reject("time-not-increasing",
+                return self._reject("time-not-increasing" if late else "time-ahead",
                                     f"time {t_pub!r} (seq {seq}) after {self._last_pub_time!r}"
                                     f" (seq {self._last_seq}) received {age:.3f} s ago")
             t = t_pub + self._offset
         if t != t_pub:
             stamps = obs.stamps + self._offset if obs.stamps is not None else None
             obs = dataclasses.replace(obs, time=t, stamps=stamps)
+        obs, overrides = self._merge_presence(obs, now)
         try:
             tick = self.engine.step(obs)
         except ObservationError as e:
@@ -246,6 +286,7 @@ class ReactaskNode:
             self._publish_stops("engine-error")
             return
         self.ticks += 1
+        self.presence_overrides += overrides
         self._last_accept = now
         self._last_pub_time = t_pub
         self._last_seq = seq
@@ -253,31 +294,76 @@ class ReactaskNode:
         valid = obs.valid
         for r, row in zip(self.robots, self._robot_rows):
             p = pos[row]
-            if (valid is None or valid[row]) and math.isfinite(p[0] + p[1] + p[2]):
+            if (valid is None or valid[row]) and self._in_cell(p):
                 self._hold[r] = (float(p[0]), float(p[1]), float(p[2]))
         self._publish_tick(obs, tick, t_pub, seq)
+
+    def _in_cell(self, p: Any) -> bool:
+        """A robot pose a stop may hold at: inside the cell's bounds (NaN is not; a pose the
+        engine refuses as implausible must not become a stop's target)."""
+        x, y, z = float(p[0]), float(p[1]), float(p[2])
+        (x0, y0, z0), (x1, y1, z1) = self._bounds
+        return x0 <= x <= x1 and y0 <= y <= y1 and z0 <= z <= z1
 
     def _reject(self, reason: str, detail: str) -> None:
         self.reasons[reason] += 1
         self._last_rejection = {"reason": reason, "detail": detail[:200],
                                 "uptime_s": round(self._clock() - self._started, 3)}
 
+    def _note_presence(self, obs: Observation, now: float) -> None:
+        """Remember ``now`` for every human a decoded message the engine will not step on
+        reports not absent (tracked, or unknown: not mentioned at all included)."""
+        for h, pr in enumerate(obs.humans or ()):
+            if pr is not Presence.ABSENT:
+                self._reported[h] = now
+
+    def _merge_presence(self, obs: Observation, now: float) -> tuple[Observation, int]:
+        """``obs`` with every human it reports absent, but that a refused message reported
+        present within ``absent_hold`` seconds of wall time, made UNKNOWN (any report of a
+        person wins: several sources of one cell never outvote a person); and how many were.
+
+        Only refused messages count here: a report in an accepted one is the engine's to weigh,
+        in the engine's time (its own ``absent_hold``). Counting it again in wall time would
+        hold an absence of a faster-than-real-time replay for many times ``absent_hold`` of its
+        time, and would hold every absence twice (the engine's hold starts when the override
+        ends): the node would no longer decide as the same engine does locally."""
+        humans = None
+        for h, pr in enumerate(obs.humans or ()):
+            if pr is not Presence.ABSENT:
+                continue
+            seen = self._reported[h]
+            if seen is not None and now - seen <= self.absent_hold:
+                if humans is None:
+                    humans = list(obs.humans)
+                humans[h] = Presence.UNKNOWN
+        if humans is None:
+            return obs, 0
+        n = sum(a is not b for a, b in zip(humans, obs.humans))
+        return dataclasses.replace(obs, humans=tuple(humans)), n
+
     def _restart(self, t_pub: float, now: float) -> bool:
         """Whether an observation whose time does not follow the last accepted one's starts a
-        new time base (the publisher restarted), and if so, shift the engine's clock.
+        new time base (the publisher restarted, or its clock was set), and if so, shift the
+        engine's clock.
 
-        The rule: the time went *back* (not merely repeated) and the node is stale — nothing
-        accepted for ``max_age`` — so every robot is already held by the watchdog's stops.
-        Then the engine keeps its state and its clock goes on from the last tick by the wall time
-        elapsed since then: ``offset = engine time of the last tick + elapsed - t_pub``.
+        The rule: the time went *back* (not merely repeated), or jumped *ahead* by more than the
+        wall time elapsed since the last accepted observation plus :data:`MAX_LEAD`, and the
+        node is stale — nothing accepted for ``max_age`` — so every robot is already held by the
+        watchdog's stops. Then the engine keeps its state and its clock goes on from the last
+        tick by the wall time elapsed since then: ``offset = engine time of the last tick +
+        elapsed - t_pub``. While the node is fresh the observation is refused instead
+        (``time-not-increasing``, ``time-ahead``).
 
         Why this is the safe choice:
 
-        * A restarted publisher (its clock from 0 again) has been silent while it restarted, so
-          the node is stale by then and the robots hold; the restart costs no more than
-          ``max_age`` of waiting. A live publisher, by contrast, keeps the node fresh, so an
-          older time base (a second publisher, a replay of an old log, a duplicate) is rejected
-          while the cell is being served, and cannot take it over or thrash the engine.
+        * A restarted publisher (its clock from 0 again, or from wherever its new clock starts)
+          has been silent while it restarted, so the node is stale by then and the robots hold;
+          the restart costs no more than ``max_age`` of waiting. A live publisher, by contrast,
+          keeps the node fresh, so another time base (a second publisher, a replay of an old
+          log, a duplicate, one message from a clock far ahead) is rejected while the cell is
+          being served, and cannot take it over, thrash the engine, or — ahead — make every
+          later observation of the real stream look old. A publisher whose own clock jumps
+          ahead is refused until the node goes stale, then taken as a new base.
         * Keeping the engine's state rather than resetting it keeps what the robots hold: a
           reset engine starts with every gripper open and would drop a carried object. What
           the engine does next is decided from the geometry it observes at every tick (which
@@ -290,9 +376,18 @@ class ReactaskNode:
         if self._last_accept is None or self._last_pub_time is None:
             return False
         elapsed = now - self._last_accept
-        if not (t_pub < self._last_pub_time and elapsed > self.max_age):
+        if not elapsed > self.max_age:
             return False
-        self._offset = self.engine.state.time + elapsed - t_pub
+        back = t_pub < self._last_pub_time
+        ahead = t_pub - self._last_pub_time > elapsed + MAX_LEAD
+        if not (back or ahead):
+            return False
+        offset = self.engine.state.time + elapsed - t_pub
+        if not t_pub + offset > self.engine.state.time:
+            # a time so large that the offset swallows the elapsed time (float resolution):
+            # no usable time base, refuse the message
+            return False
+        self._offset = offset
         self.restarts += 1
         return True
 
@@ -357,6 +452,7 @@ class ReactaskNode:
                 "rejected": sum(self.reasons.values()),
                 "stale_stops": self.stale_stops,
                 "restarts": self.restarts,
+                "presence_overrides": self.presence_overrides,
                 "recorder_errors": self.recorder_errors,
                 "last_tick_time": self._last_pub_time,
                 "last_seq": self._last_seq,
@@ -413,5 +509,5 @@ def _json(d: dict[str, Any]) -> bytes:
     return json.dumps(d, separators=(",", ":")).encode()
 
 
-__all__ = ["NO_OBSERVATION", "REJECT_REASONS", "STALE_OBSERVATION", "WATCHDOG_REASONS",
+__all__ = ["MAX_LEAD", "NO_OBSERVATION", "REJECT_REASONS", "STALE_OBSERVATION", "WATCHDOG_REASONS",
            "ReactaskNode", "reject_reason"]

@@ -16,8 +16,25 @@ Observation (``reactask/<cell>/observation``)::
      "humans": {"H": "tracked"}}         # optional: tracked / absent / unknown per human
 
 An entity missing from ``poses`` is invalid this tick (a robot: the node stops it; an object
-declared ``present: false``: not yet added); a human missing from ``poses`` and ``humans`` is
-absent.
+declared ``present: false``: not yet added). A human's presence, when ``humans`` does not give
+it, is ``tracked`` if the human has an entry in ``poses`` (valid or not) and ``unknown``
+otherwise — never ``absent``: a person is absent only when the message says so (the engine
+then also asks for no pose inside the cell, for ``trigger.absent_hold``; see
+:mod:`reactask.core.presence`). The decoder resolves no doubt itself, it passes on what it was
+told and the engine decides; what it refuses (:class:`SchemaError`) is a message of the wrong
+shape:
+
+* ``valid`` is a JSON boolean (``"false"``, ``0``, ``null`` are refused, not read as truthy);
+  ``stamp`` a number; ``q`` four numbers; ``p`` three numbers; a presence one of
+  ``"tracked"``, ``"absent"``, ``"unknown"``. A field, when present, has its type: ``null``
+  is not a value (only ``seq`` and ``humans`` may be null, meaning not given).
+* A finite coordinate of ``p`` or component of ``q`` beyond ±:data:`MAX_COORDINATE` is refused
+  ("coordinate out of range"). NaN and ±Infinity (Python's JSON reader takes them) are not
+  refused: the row is not finite, and the engine treats it as invalid.
+* A stamp that is NaN, infinite or later than ``time`` (a pose of unknown age) passes through
+  unchanged: the engine reads such a pose as unusable. A non-unit or non-finite ``q`` passes
+  too (the engine marks that entity invalid).
+* ``time`` must be a finite number (not a boolean).
 
 Decision (``reactask/<cell>/decision/<agent>``), one per robot per observation::
 
@@ -26,7 +43,10 @@ Decision (``reactask/<cell>/decision/<agent>``), one per robot per observation::
      "target": [x, y, z], "grip": false, "reason": "", "withdraw": false}
 
 ``phase`` is approach / manipulate / leave or null (idle); ``label`` is what a timeline shows
-(also "wait" and "idle"); ``target`` may be null only when the robot is idle with no home.
+(also "wait" and "idle"); ``target`` may be null when the robot is idle with no home, and in a
+stop that knows no position (:func:`stop_decision` with no target: the node's watchdog before
+any observation, a client's ``stale-decision`` / ``no-decision``), where it means *hold where
+you are now*: a bridge keeps the arm where it is, it never drives to a default.
 """
 
 from __future__ import annotations
@@ -45,6 +65,13 @@ DECISION_SCHEMA = "reactask.decision/1"
 MODES_SCHEMA = "reactask.modes/1"
 MONITOR_SCHEMA = "reactask.monitor/1"
 MAX_MESSAGE_BYTES = 1 << 20
+# m: the largest |coordinate| (and |quaternion component|) a message may carry. Far beyond any
+# cell (the engine's own cell bounds refuse a pose long before this), and small enough that the
+# squares and sums of distances computed from it never overflow to inf (1e200 would: its square
+# is inf, and inf - inf is NaN), which would otherwise turn a finite, "valid" pose into NaN
+# arithmetic inside the engine.
+MAX_COORDINATE = 1000.0
+_PRESENCES = {p.value: p for p in Presence}
 
 
 class SchemaError(ValueError):
@@ -67,6 +94,16 @@ def _vec(v: Any, n: int, field: str) -> list[float]:
             out.append(float(x))
         except OverflowError:  # an integer too large for a float
             raise SchemaError(field, "number out of range") from None
+    return out
+
+
+def _coords(v: Any, n: int, field: str) -> list[float]:
+    """``n`` numbers, each finite one within ±MAX_COORDINATE. NaN and ±inf pass: they make the
+    row unusable (the engine's reading), where a huge finite number would look usable."""
+    out = _vec(v, n, field)
+    for x in out:
+        if abs(x) > MAX_COORDINATE and math.isfinite(x):
+            raise SchemaError(field, f"coordinate out of range (|{x:g}| > {MAX_COORDINATE:g})")
     return out
 
 
@@ -99,7 +136,11 @@ def encode_observation(time: float, poses: Mapping[str, Mapping[str, Any] | Any]
                        humans: Mapping[str, str | Presence] | None = None,
                        seq: int | None = None) -> bytes:
     """An observation message. ``poses`` maps a name to ``{"p": [...], "q"?, "stamp"?,
-    "valid"?}`` or directly to a position."""
+    "valid"?}`` or directly to a position.
+
+    The mirror of :func:`decode_observation`: ``valid``, when given, must be a boolean (Python
+    or numpy) and is written as a JSON boolean — a string such as ``"false"`` raises
+    :class:`SchemaError` here rather than being written as ``true``."""
     out_poses: dict[str, Any] = {}
     for name, v in poses.items():
         if isinstance(v, Mapping):
@@ -109,7 +150,11 @@ def encode_observation(time: float, poses: Mapping[str, Mapping[str, Any] | Any]
             if v.get("stamp") is not None:
                 d["stamp"] = float(v["stamp"])
             if v.get("valid") is not None:
-                d["valid"] = bool(v["valid"])
+                ok = v["valid"]
+                if not isinstance(ok, (bool, np.bool_)):
+                    raise SchemaError(f"poses.{name}.valid", f"expected true or false, got "
+                                                             f"{ok!r:.40}")
+                d["valid"] = bool(ok)
         else:
             d = {"p": [float(x) for x in v]}
         out_poses[name] = d
@@ -124,7 +169,12 @@ def encode_observation(time: float, poses: Mapping[str, Mapping[str, Any] | Any]
 
 def decode_observation(payload: bytes | str, engine: Engine) -> tuple[Observation, int | None]:
     """Parse and validate an observation message for ``engine``'s task: the Observation the
-    engine steps on, and the publisher's ``seq`` (None when absent)."""
+    engine steps on, and the publisher's ``seq`` (None when absent).
+
+    Fail safe (module docstring): a human the message does not report is UNKNOWN (TRACKED when
+    it has a pose entry), never ABSENT; doubtful values (NaN, a stamp of unknown age, a non-unit
+    quaternion) are passed to the engine, which decides; a value of the wrong type or a
+    coordinate out of range raises :class:`SchemaError`."""
     d = _load(payload)
     if not isinstance(d, dict):
         raise SchemaError("", "expected a JSON object")
@@ -152,32 +202,46 @@ def decode_observation(payload: bytes | str, engine: Engine) -> tuple[Observatio
             raise SchemaError(f"poses.{name}", f"no entity {name!r} in this task")
         if not isinstance(v, dict) or "p" not in v:
             raise SchemaError(f"poses.{name}", "expected {p: [x, y, z], q?, stamp?, valid?}")
-        pos[k] = _vec(v["p"], 3, f"poses.{name}.p")
-        valid[k] = bool(v.get("valid", True))
-        if v.get("q") is not None:
+        pos[k] = _coords(v["p"], 3, f"poses.{name}.p")
+        # A JSON boolean only: bool("false") is True, and a string or a number here is a
+        # producer's bug whose meaning nobody knows.
+        ok = v.get("valid", True)
+        if not isinstance(ok, bool):
+            raise SchemaError(f"poses.{name}.valid", f"expected true or false, got {ok!r:.40}")
+        valid[k] = ok
+        if "q" in v:
             if quat is None:
                 quat = np.tile(np.array([1.0, 0.0, 0.0, 0.0]), (n, 1))
-            quat[k] = _vec(v["q"], 4, f"poses.{name}.q")
-        if v.get("stamp") is not None:
+            quat[k] = _coords(v["q"], 4, f"poses.{name}.q")
+        if "stamp" in v:
             if stamps is None:
                 stamps = np.full(n, float(t))
-            stamps[k] = _vec([v["stamp"]], 1, f"poses.{name}.stamp")[0]
-    hum = d.get("humans") or {}
+            # Any number, NaN / inf / later than ``time`` included: the engine reads a pose of
+            # unknown age as unusable; refusing the message would hide the rest of it.
+            st = v["stamp"]
+            if isinstance(st, bool) or not isinstance(st, (int, float)):
+                raise SchemaError(f"poses.{name}.stamp", f"expected a number, got {st!r:.40}")
+            stamps[k] = _vec([st], 1, f"poses.{name}.stamp")[0]
+    hum = d.get("humans")
+    if hum is None:
+        hum = {}
     if not isinstance(hum, dict):
         raise SchemaError("humans", "expected an object of human -> tracked/absent/unknown")
-    presence = []
-    for h in engine.model.human_names:
-        p = hum.get(h)
-        if p is None:
-            presence.append(Presence.TRACKED if valid[index[h]] else Presence.ABSENT)
-            continue
-        try:
-            presence.append(Presence(p))
-        except ValueError:
-            raise SchemaError(f"humans.{h}", "expected tracked, absent or unknown") from None
     extra = set(hum) - set(engine.model.human_names)
     if extra:
         raise SchemaError(f"humans.{sorted(extra)[0]}", "no such human in this task")
+    presence = []
+    for h in engine.model.human_names:
+        if h not in hum:
+            # Not reported: a pose entry (valid or not) says someone is being tracked; nothing
+            # at all is a doubt, i.e. present and moving. Never absent (issue 10).
+            presence.append(Presence.TRACKED if h in poses else Presence.UNKNOWN)
+            continue
+        p = hum[h]
+        if not isinstance(p, str) or p not in _PRESENCES:
+            raise SchemaError(f"humans.{h}", f"expected tracked, absent or unknown, got "
+                                             f"{p!r:.40}")
+        presence.append(_PRESENCES[p])
     obs = Observation(time=float(t), positions=pos, valid=valid, orientations=quat,
                       humans=tuple(presence), stamps=stamps)
     return obs, seq
@@ -216,18 +280,30 @@ def decision_from_dict(d: Any) -> Decision:
 
 
 def stop_decision(agent: str, target: Any, grip: bool, reason: str) -> Decision:
-    """The human-aware stop a node sends when it cannot trust its input (stale or no data)."""
+    """The human-aware stop sent when the input cannot be trusted (stale or no data): mode HM,
+    waiting, no subtask. ``target`` None means *hold where you are now* (nobody knows a better
+    position: no observation yet, or a client that lost its node); a bridge then keeps the arm
+    where it is and never drives to a default."""
     t = tuple(float(x) for x in target) if target is not None else None
     return Decision(agent, Mode.HM, None, None, True, t, grip, reason)
 
 
 # -- helpers shared by the node, its clients and recorders ---------------------------------------
 
+def _usable_numbers(v: list[float]) -> bool:
+    return all(math.isfinite(x) and abs(x) <= MAX_COORDINATE for x in v)
+
+
 def observation_poses(obs: Observation, entities: list[str]) -> dict[str, dict[str, Any]]:
     """``poses`` of an observation message for an :class:`Observation` whose rows follow
-    ``entities`` (``Engine.entities``): decoding the message gives the engine the same tick.
-    A row that is not finite is left out (it is invalid either way); an invalid finite row is
-    sent with ``valid: false``; a non-finite orientation or stamp is left out."""
+    ``entities`` (``Engine.entities``): decoding the message gives the engine the same reading.
+
+    A row that is not finite, or beyond ±:data:`MAX_COORDINATE`, is left out (it is unusable
+    either way, and the decoder would refuse the whole message for the latter); an invalid row
+    is sent with ``valid: false``. A row whose orientation or stamp is not finite is sent with
+    ``valid: false`` and without that field: JSON has no NaN, and leaving only the field out
+    would make the row look usable (identity orientation, measured at ``time``) where the
+    engine reads it as unusable."""
     pos = obs.positions.tolist()
     valid = obs.valid.tolist() if obs.valid is not None else None
     quat = obs.orientations.tolist() if obs.orientations is not None else None
@@ -235,15 +311,22 @@ def observation_poses(obs: Observation, entities: list[str]) -> dict[str, dict[s
     out: dict[str, dict[str, Any]] = {}
     for k, name in enumerate(entities):
         p = pos[k]
-        if not all(math.isfinite(x) for x in p):
+        if not _usable_numbers(p):
             continue
         d: dict[str, Any] = {"p": p}
-        if valid is not None and not valid[k]:
+        ok = valid is None or bool(valid[k])
+        if quat is not None:
+            if _usable_numbers(quat[k]):
+                d["q"] = quat[k]
+            else:
+                ok = False
+        if stamps is not None and stamps[k] != obs.time:
+            if math.isfinite(stamps[k]):
+                d["stamp"] = stamps[k]
+            else:
+                ok = False
+        if not ok:
             d["valid"] = False
-        if quat is not None and all(math.isfinite(x) for x in quat[k]):
-            d["q"] = quat[k]
-        if stamps is not None and math.isfinite(stamps[k]) and stamps[k] != obs.time:
-            d["stamp"] = stamps[k]
         out[name] = d
     return out
 
@@ -253,9 +336,9 @@ def encode_observation_of(obs: Observation, entities: list[str], *,
     """An observation message for an :class:`Observation` (see :func:`observation_poses`);
     ``humans`` names the presences of ``obs.humans`` (``TaskModel.human_names``).
 
-    Every named human's presence is written, TRACKED when ``obs.humans`` is None: left out, a
-    human whose row is not finite would decode as absent, where the engine reads a tracked
-    human without a pose as unknown, i.e. moving."""
+    Every named human's presence is written, TRACKED when ``obs.humans`` is None: what the
+    engine was told is what the message says (a human left out would decode as unknown, which
+    is not what an explicit ``absent`` says)."""
     presence = None
     if humans is not None:
         pres = obs.humans if obs.humans is not None else (Presence.TRACKED,) * len(humans)

@@ -462,7 +462,7 @@ def deploy_bench(rate_hz: float = 1000.0, duration: float = 60.0, port: int | No
                 if count[seq] == n_agents:
                     recv_ns[seq] = t
 
-            client.on_decision(on_decision)
+            client.on_decision(on_decision, every=True)
             say(f"deploy: {task}, {rate_hz:g} Hz for {duration:g} s (+{DEPLOY_WARMUP_S:g} s "
                 f"warm-up) on tcp/127.0.0.1:{port}")
             put = client.publish_raw
