@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from reactask.core import (CollabTerm, Engine, HumanSpec, Mode, ObjectSpec, ObservationError,
-                           Phase, Presence, RobotSpec, SubtaskSpec, TaskSpec)
+                           Phase, RobotSpec, SubtaskSpec, TaskSpec)
 
 HOME1, HOME2 = (0.0, -0.2, 0.3), (0.4, -0.2, 0.3)
 

@@ -59,7 +59,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import py_trees
 from py_trees.common import ParallelPolicy, Status
 
