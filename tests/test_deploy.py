@@ -6,11 +6,8 @@ from __future__ import annotations
 import json
 import math
 import os
-import socket
 import subprocess
 import sys
-import time
-from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -22,6 +19,7 @@ from reactask.deploy.node import REJECT_REASONS, ReactaskNode, reject_reason
 from reactask.deploy.schema import (OBSERVATION_SCHEMA, SchemaError, decision_dict,
                                     decode_observation)
 from reactask.deploy.session import DeployError, loopback_config
+from zenoh_helpers import DEADLINE, eventually, free_port, serve
 from reactask.eval.runner import run_episode
 from reactask.specs import find_scenario, find_task
 from reactask.worlds.kinematic import KinematicWorld
@@ -30,59 +28,6 @@ pytest.importorskip("zenoh")  # the deploy extra
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "kinematic_cell.py"
-DEADLINE = 30.0  # s: how long anything may take to happen on a loaded machine
-
-
-def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def eventually(check, what: str, deadline: float = DEADLINE, every: float = 0.02):
-    """Poll ``check()`` until it returns something truthy (returned), or fail."""
-    end = time.monotonic() + deadline
-    while True:
-        v = check()
-        if v:
-            return v
-        if time.monotonic() > end:
-            pytest.fail(f"never happened: {what}")
-        time.sleep(every)
-
-
-class Served:
-    def __init__(self, proc: subprocess.Popen, port: int, cell: str) -> None:
-        self.proc, self.port, self.cell = proc, port, cell
-        self.final: dict | None = None
-
-
-@contextmanager
-def serve(task: str, cell: str, *extra: str, port: int | None = None):
-    """``reactask serve`` in another process; yields once its status answers; on the way out
-    stops it (SIGTERM) and keeps its final status (--json)."""
-    port = port or free_port()
-    proc = subprocess.Popen([sys.executable, "-m", "reactask.cli.main", "serve", task,
-                             "--cell", cell, "--port", str(port), "--json", *extra],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    s = Served(proc, port, cell)
-    try:
-        with RobotClient(cell, port=port) as probe:
-            try:
-                probe.wait_for_node(DEADLINE)
-            except TimeoutError:
-                proc.kill()
-                out, errs = proc.communicate()
-                pytest.fail(f"reactask serve did not come up: {errs}")
-        yield s
-    finally:
-        if proc.poll() is None:
-            proc.terminate()
-        out, errs = proc.communicate(timeout=DEADLINE)
-        if out.strip():
-            s.final = json.loads(out)
-
-
 def observe(client: RobotClient, engine: Engine, obs, seq: int) -> None:
     client.publish(obs, engine.entities, engine.model.human_names, seq=seq)
 

@@ -22,9 +22,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import socket
-import subprocess
-import sys
 import threading
 import time
 from contextlib import contextmanager
@@ -43,8 +40,8 @@ from reactask.deploy.schema import (MAX_COORDINATE, OBSERVATION_SCHEMA, SchemaEr
                                     encode_observation_of)
 from reactask.specs import find_task
 from reactask.worlds.kinematic import KinematicWorld
+from zenoh_helpers import DEADLINE, eventually, free_port, serve
 
-DEADLINE = 30.0  # s: how long anything may take to happen on a loaded machine
 HAND = [0.0, 0.55, 0.25]  # a hand inside the stacking cell, away from the robot
 STOPPED = ("human-moving", "human-unknown")  # the engine's reasons for a person (any version)
 
@@ -295,23 +292,6 @@ def test_no_human_decodes_as_absent_unless_the_message_says_absent(m):
 
 # -- over Zenoh: helpers -------------------------------------------------------------------------
 
-def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def eventually(check, what: str, deadline: float = DEADLINE, every: float = 0.02):
-    end = time.monotonic() + deadline
-    while True:
-        v = check()
-        if v:
-            return v
-        if time.monotonic() > end:
-            pytest.fail(f"never happened: {what}")
-        time.sleep(every)
-
-
 @contextmanager
 def node_and_client(cell: str, *, max_age: float = 0.2, task=SPEC):
     """An in-process node and a client on a free loopback port."""
@@ -322,30 +302,6 @@ def node_and_client(cell: str, *, max_age: float = 0.2, task=SPEC):
             RobotClient(cell, port=port, agents=["A1"]) as c:
         c.wait_for_node(DEADLINE)
         yield node, c
-
-
-@contextmanager
-def serve(task: str, cell: str, *extra: str):
-    """``reactask serve`` in another process; yields (process, port) once its status answers;
-    stops it on the way out (it may already be dead)."""
-    from reactask.deploy.client import RobotClient
-
-    port = free_port()
-    proc = subprocess.Popen([sys.executable, "-m", "reactask.cli.main", "serve", task,
-                             "--cell", cell, "--port", str(port), "--json", *extra],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        with RobotClient(cell, port=port) as probe:
-            try:
-                probe.wait_for_node(DEADLINE)
-            except TimeoutError:
-                proc.kill()
-                pytest.fail(f"reactask serve did not come up: {proc.communicate()[1]}")
-        yield proc, port
-    finally:
-        if proc.poll() is None:
-            proc.terminate()
-        proc.communicate(timeout=DEADLINE)
 
 
 def scene() -> dict:
@@ -489,9 +445,9 @@ def test_two_publishers_any_report_of_a_person_wins(lag):
 
     cell = f"two{int(lag)}"
     got: list[tuple[dict, float]] = []
-    with serve("stacking", cell) as (_proc, port), \
-            RobotClient(cell, port=port, agents=["A1"]) as a, \
-            RobotClient(cell, port=port, agents=["A1"]) as b:
+    with serve("stacking", cell) as served, \
+            RobotClient(cell, port=served.port, agents=["A1"]) as a, \
+            RobotClient(cell, port=served.port, agents=["A1"]) as b:
         a.on_decision(lambda d, m: got.append((m, time.monotonic())), every=True)
         poses = scene()
         t0 = time.monotonic()
@@ -581,8 +537,8 @@ def test_the_client_takes_max_age_from_the_node_or_from_its_argument():
 def test_a_killed_node_turns_every_decision_into_a_stop_within_max_age():
     from reactask.deploy.client import RobotClient
 
-    with serve("stacking", "killed") as (proc, port), \
-            RobotClient("killed", port=port, agents=["A1"]) as c:
+    with serve("stacking", "killed") as served, \
+            RobotClient("killed", port=served.port, agents=["A1"]) as c:
         assert c.status()["max_age_s"] == 0.2 and c.max_age == 0.2
         s = Stream(c)
         last = s.until_am()
@@ -600,8 +556,8 @@ def test_a_killed_node_turns_every_decision_into_a_stop_within_max_age():
             d = c.decisions()["A1"]
             assert d.mode is Mode.AM and not c.node_lost, d
             assert c.last_decision_age < 0.2
-            proc.kill()
-            proc.wait()
+            served.proc.kill()
+            served.proc.wait()
             killed = time.monotonic()
             # 0.1 s for decisions still in flight when it died; the check itself is local
             time.sleep(max(0.0, killed + c.max_age + 0.1 - time.monotonic()))
@@ -637,8 +593,8 @@ def test_a_slow_callback_gets_the_newest_decision_not_a_backlog():
         else:
             hand = [HAND[0] + 0.15 * math.sin(6.0 * (t - calm)), HAND[1], HAND[2]]
             payloads.append(msg(with_hand(poses, hand), {"H": "tracked"}, t, seq=k))
-    with serve("stacking", "slowcb") as (_proc, port), \
-            RobotClient("slowcb", port=port, agents=["A1"]) as c:
+    with serve("stacking", "slowcb") as served, \
+            RobotClient("slowcb", port=served.port, agents=["A1"]) as c:
         c.on_decision(slow)
         start = time.monotonic() + 0.02
         switched = None
