@@ -341,20 +341,15 @@ def with_hand(poses: dict, p=HAND, **fields) -> dict:
 
 # -- over Zenoh: the decoder's rules end to end -------------------------------------------------
 
-def test_over_zenoh_a_human_left_out_stops_the_robot():
-    with node_and_client("leftout") as (node, c):
+@pytest.mark.parametrize("case", ["left-out", "invalid"])
+def test_over_zenoh_a_human_left_out_or_sent_invalid_stops_the_robot(case):
+    with node_and_client(case) as (node, c):
         s = Stream(c)
         s.until_am()
-        d = s.send(humans={})  # nothing about H at all
-        assert d.mode is Mode.HM and d.reason in STOPPED, d
-        assert node.status()["rejected"] == 0
-
-
-def test_over_zenoh_a_human_sent_invalid_stops_the_robot():
-    with node_and_client("invalid") as (node, c):
-        s = Stream(c)
-        s.until_am()
-        d = s.send(with_hand(s.poses, valid=False))  # no presence: tracked, invalid pose
+        if case == "left-out":
+            d = s.send(humans={})  # nothing about H at all
+        else:
+            d = s.send(with_hand(s.poses, valid=False))  # no presence: tracked, invalid pose
         assert d.mode is Mode.HM and d.reason in STOPPED, d
         assert node.status()["rejected"] == 0
 
