@@ -165,6 +165,7 @@ class Engine:
 
     def restore(self, state: EngineState) -> None:
         self.state = copy.deepcopy(state)
+        self._views = []  # human_views() speaks of the next tick
 
     @property
     def entities(self) -> list[str]:
