@@ -114,6 +114,8 @@ def _switch_line(sw: Mapping[str, Any]) -> str:
     line = f"  t={t:.2f} {sw.get('agent')} -> {to}"
     if to == "HM":
         line += f" ({sw.get('reason') or 'unknown'})"
+    elif sw.get("reason") in ("start", "resume"):  # no cut-point: say why it moves again
+        line += f" ({sw['reason']})"
     extras = []
     if sw.get("features") is not None:
         extras.append(f"f={_fmt_vec(sw['features'])}")
