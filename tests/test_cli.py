@@ -112,3 +112,49 @@ def test_check_takes_a_scenario_and_names_the_line_of_its_mistake(tmp_path):
     p.write_text(p.read_text().replace("subtask: 2", "subtask: 9").replace(".nohandle", ""))
     r = cli("check", str(p), ok=False)
     assert f"{p}:4: at steps[1].when: A1 has subtasks 1..5" in r.stderr
+
+
+# -- methods: the paper's and the baselines (issue 11, item 3) ---------------------------------
+
+def test_run_with_each_method():
+    """``run --method`` runs a scenario with a baseline: each changes what the run does."""
+    def switches(method):
+        d = json.loads(cli("run", "stacking", "--scenario", "S-c", "--method", method,
+                           "--json").stdout)
+        assert d["method"] == method
+        return d["mode_switches"]
+
+    method = switches("method")
+    cut = [s for s in method if s["features"]]
+    assert [(s["features"], s["cut_phase"]) for s in cut] == [([1, 0, 1, 1], 1)]  # Ω_H^3
+    # Ω_H^1 cuts S-(c) to manipulate (Table II: [0 1 0]/2)
+    assert [(s["omega_h"], s["cut_phase"]) for s in switches("omega1") if s["features"]] == [
+        ([0, 1, 0], 2)]
+    # stop-on-human: stops and resumes, never a cut-point
+    soh = switches("stop_on_human")
+    assert {s["reason"] for s in soh} == {"start", "human-moving", "resume"}
+    assert all(s["features"] is None for s in soh)
+    assert switches("no_trigger") == []  # never stops, not even at the start
+
+
+def test_run_and_montecarlo_refuse_an_unknown_method():
+    for args in (("run", "stacking", "--method", "nope"),
+                 ("montecarlo", "stacking", "-n", "1", "--methods", "method,nope")):
+        p = cli(*args, ok=False)
+        assert p.returncode == 1 and "Traceback" not in p.stderr
+        assert "unknown method 'nope'; methods are method, stop_on_human" in p.stderr
+
+
+def test_montecarlo_runs_the_methods_it_is_given():
+    d = json.loads(cli("montecarlo", "stacking", "-n", "2", "-j", "1", "--methods",
+                       "no_trigger,method,no_trigger", "--json").stdout)
+    ran = [k for k, v in d.items() if isinstance(v, dict) and "success_rate" in v]
+    assert sorted(ran) == ["method", "no_trigger"]
+
+
+def test_parse_methods():
+    from reactask.eval.methods import MethodError, parse_methods
+
+    assert parse_methods(" omega1 , method,omega1") == ("omega1", "method")
+    with pytest.raises(MethodError, match="give at least one"):
+        parse_methods(" , ")

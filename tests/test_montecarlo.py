@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from reactask.eval.interventions import KINDS, draw_intervention, kinds_for, nominal
-from reactask.eval.montecarlo import METHODS, montecarlo, wilson
+from reactask.eval.methods import DEFAULT_METHODS as METHODS
+from reactask.eval.montecarlo import montecarlo, wilson
 from reactask.specs import find_task
 from reactask.specs.scenario import check_scenario, scenario_from_data
 

@@ -224,6 +224,9 @@ def run(
     json_: bool = typer.Option(False, "--json", help="Print the result as JSON."),
     png: Optional[Path] = typer.Option(None, "--png", help="Write the Gantt chart here."),
     max_time: float = typer.Option(240.0, help="Simulated seconds before giving up."),
+    method: str = typer.Option("method", "--method", "-m",
+                               help="The paper's method (default) or a baseline: "
+                                    "stop_on_human, no_collaboration, omega1, no_trigger."),
     dt: float = typer.Option(0.01, help="Control period, in seconds."),
     seed: int = typer.Option(0, help="Seed for the world's noise."),
     hand_noise: float = typer.Option(
@@ -254,11 +257,16 @@ def run(
     With --world mujoco, --video and --frames render the episode headless (MUJOCO_GL=egl by
     default on Linux; set MUJOCO_GL=osmesa for OSMesa).
     """
+    from ..eval.methods import MethodError, check_method, engine_for, method_spec
     from ..eval.runner import run_episode
     from ..specs import find_scenario
 
     if world not in ("kinematic", "mujoco"):
         raise UserError(f"unknown world {world!r}; available: kinematic, mujoco")
+    try:
+        check_method(method)
+    except MethodError as e:
+        raise UserError(str(e)) from None
     rendering = video is not None or frames is not None
     width = height = 0
     if rendering:
@@ -272,11 +280,13 @@ def run(
         if video is not None and (width % 2 or height % 2):
             raise typer.BadParameter(f"an H.264 video needs an even width and height, got "
                                      f"{width}x{height}", param_hint="'--size'")
-    spec = _task(task)
+    base_spec = _task(task)
     sc = find_scenario(scenario) if scenario else None
-    if sc is not None and sc.task != spec.name:
+    if sc is not None and sc.task != base_spec.name:
         raise UserError(f"scenario {sc.name!r} is written for task {sc.task!r}, not "
-                        f"{spec.name!r}")
+                        f"{base_spec.name!r}")
+    spec = method_spec(base_spec, method)  # the spec as it runs (omega1: its own Ω_H)
+    engine = engine_for(base_spec, method)
     world_obj = None
     if world == "mujoco":
         if rendering and sys.platform.startswith("linux"):
@@ -325,12 +335,12 @@ def run(
         if quiet:
             result = run_episode(spec, sc, dt=dt, max_time=max_time, seed=seed,
                                  hand_noise=hand_noise, world=world_obj, on_tick=on_tick,
-                                 on_step=on_step)
+                                 on_step=on_step, engine=engine)
         else:
             with err.status("rendering…" if recorder is not None else "running…") as status:
                 result = run_episode(spec, sc, dt=dt, max_time=max_time, seed=seed,
                                      hand_noise=hand_noise, world=world_obj, on_tick=on_tick,
-                                     on_step=on_step,
+                                     on_step=on_step, engine=engine,
                                      progress=lambda t: status.update(status_line(t)))
     finally:
         if recorder is not None:
@@ -338,6 +348,7 @@ def run(
         if log is not None:
             log.close()
     data = result.to_json()
+    data["method"] = method
     if mcap is not None:
         data["mcap"] = str(mcap)
     if recorder is not None:
@@ -773,6 +784,9 @@ def montecarlo(
                                           help="Processes (default: one per core; 1 runs "
                                                "inline). The result does not depend on it."),
     max_time: float = typer.Option(120.0, help="Simulated seconds before an episode fails."),
+    methods: str = typer.Option("method,stop_on_human,no_collaboration,omega1", "--methods",
+                                help="Comma-separated: method, stop_on_human, "
+                                     "no_collaboration, omega1, no_trigger."),
     json_: bool = typer.Option(False, "--json", help="Print JSON."),
 ) -> None:
     """Randomized human interventions against the method and three baselines.
@@ -780,8 +794,13 @@ def montecarlo(
     Take over, hand over, move away, add, hold, pass by; against: the method, stop-on-human, no collaboration vectors, Ω_H^1."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from ..eval.montecarlo import METHODS
+    from ..eval.methods import METHODS, MethodError, parse_methods
     from ..eval.montecarlo import montecarlo as run_mc
+
+    try:
+        chosen = parse_methods(methods)
+    except MethodError as e:
+        raise UserError(str(e)) from None
 
     if world not in ("kinematic", "mujoco"):
         raise UserError(f"unknown world {world!r}; available: kinematic, mujoco")
@@ -804,7 +823,7 @@ def montecarlo(
         job = bar.add_task("episodes", total=episodes)
         try:
             data = run_mc(task, episodes, seed, world=world, workers=workers,
-                          max_time=max_time,
+                          max_time=max_time, methods=chosen,
                           progress=lambda done, total: bar.update(job, completed=done))
         except ValueError as e:  # e.g. a user's task on which no intervention can be drawn
             raise UserError(str(e)) from None

@@ -4,18 +4,12 @@ Each episode draws one intervention (:func:`reactask.eval.interventions.draw_int
 from a generator seeded by (seed, episode index) only, and runs that same scenario with each
 method. Episodes run in parallel over processes; the result does not depend on how many.
 
-Methods:
-
-    method            the paper's method: the spec as it is (its Ω_H), EngineOptions()
-    stop_on_human     usual industrial practice: every robot stops while a person is in the
-                      cell and resumes the interrupted motion when they leave
-    no_collaboration  the method without the collaboration vectors r̄ in the progress tracking
-    omega1            the method with Ω_H^1 (Eq. 14) instead of the spec's matrix
+Methods: :mod:`reactask.eval.methods` (by default the paper's method and three baselines,
+:data:`~reactask.eval.methods.DEFAULT_METHODS`).
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import os
 from collections.abc import Callable, Sequence
@@ -23,15 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from ..core.engine import EngineOptions
-from ..core.reaction import CoefficientMatrix, builtin_matrix
-
-METHODS: dict[str, tuple[EngineOptions, CoefficientMatrix | None]] = {
-    "method": (EngineOptions(), None),
-    "stop_on_human": (EngineOptions(trigger="presence", cut_points=False), None),
-    "no_collaboration": (EngineOptions(collaboration=False), None),
-    "omega1": (EngineOptions(), builtin_matrix(1)),
-}
+from .methods import DEFAULT_METHODS, METHODS, engine_for, method_spec
 
 WORLDS = ("kinematic", "mujoco")
 
@@ -71,9 +57,8 @@ def _spec(task: str):
 
 
 def run_one(task: str, episode: int, seed: int, world: str = "kinematic",
-            methods: Sequence[str] = tuple(METHODS), max_time: float = 120.0) -> dict:
+            methods: Sequence[str] = DEFAULT_METHODS, max_time: float = 120.0) -> dict:
     """One episode: the drawn intervention and, per method, the outcome."""
-    from ..core.engine import Engine
     from ..specs.scenario import scenario_from_data
     from .interventions import draw_intervention
     from .runner import run_episode
@@ -85,14 +70,13 @@ def run_one(task: str, episode: int, seed: int, world: str = "kinematic",
     sc = scenario_from_data(data)
     out: dict[str, Any] = {"episode": episode, "kind": kind, "scenario": data, "methods": {}}
     for name in methods:
-        opts, matrix = METHODS[name]
-        s = spec if matrix is None else dataclasses.replace(spec, reaction=matrix)
+        s = method_spec(spec, name)
         w = None
         if world == "mujoco":
             from ..worlds.mujoco.world import MujocoWorld
 
             w = MujocoWorld(s, sc, seed=world_seed)
-        r = run_episode(s, sc, world=w, engine=Engine(s, opts), max_time=max_time,
+        r = run_episode(s, sc, world=w, engine=engine_for(spec, name), max_time=max_time,
                         seed=world_seed)
         out["methods"][name] = {"success": bool(r.success), "failure": r.failure,
                                 "metrics": r.metrics}
@@ -153,7 +137,7 @@ def montecarlo(task: str, episodes: int, seed: int, world: str = "kinematic",
     count) and "failures" (each episode of "method" that did not complete or touched a moving
     hand: episode, kind, scenario, failure, completed, metrics). ``progress(done, total)`` is called as episodes finish.
     """
-    methods = tuple(methods) if methods is not None else tuple(METHODS)
+    methods = tuple(methods) if methods is not None else DEFAULT_METHODS
     for m in methods:
         if m not in METHODS:
             raise ValueError(f"unknown method {m!r}; methods are {', '.join(METHODS)}")

@@ -131,9 +131,11 @@ def _switch_line(sw: Mapping[str, Any]) -> str:
 def _header(result: Mapping[str, Any]) -> str:
     sim_time = result.get("sim_time")
     sim = "n/a" if sim_time is None else f"{float(sim_time):.2f} s"
+    method = result.get("method")
     return (
         f"task={result.get('task')}  scenario={result.get('scenario') or '-'}  "
-        f"success={result.get('success')}  sim_time={sim}"
+        + (f"method={method}  " if method not in (None, "method") else "")
+        + f"success={result.get('success')}  sim_time={sim}"
     )
 
 
