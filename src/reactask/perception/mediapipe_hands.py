@@ -225,7 +225,8 @@ def track_video(source: str | os.PathLike[str] | int, tracker: HumanTracker, *,
                 max_frames: int | None = None) -> Iterator[HandPose]:
     """The hand poses ``tracker`` finds in a video file or camera (see :func:`iter_frames`);
     frames without a hand yield nothing — use ``iter_frames`` and ``tracker.update`` directly to
-    act on those too (e.g. to publish the human as absent)."""
+    act on those too (publish the last pose with its old stamp, or the human as unknown: a
+    frame without a hand is no evidence that the person has left, docs/perception.md)."""
     for frame in iter_frames(source, clock=clock, max_frames=max_frames):
         pose = tracker.update(frame)
         if pose is not None:
