@@ -158,3 +158,9 @@ def test_parse_methods():
     assert parse_methods(" omega1 , method,omega1") == ("omega1", "method")
     with pytest.raises(MethodError, match="give at least one"):
         parse_methods(" , ")
+
+
+def test_version():
+    from reactask import __version__
+
+    assert cli("--version").stdout.strip() == f"reactask {__version__}"

@@ -32,6 +32,20 @@ out = Console(soft_wrap=True)
 err = Console(stderr=True, soft_wrap=True)
 
 
+def _version(value: bool) -> None:
+    if value:
+        from .. import __version__
+
+        out.print(f"reactask {__version__}", highlight=False)
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                       help="Print the version and exit.")) -> None:
+    """Human-aware reactive task planning of sequential robotic manipulation tasks."""
+
+
 class UserError(Exception):
     """Wrong input from the user: printed as one line, exit code 1."""
 
