@@ -63,7 +63,7 @@ import py_trees
 from py_trees.common import ParallelPolicy, Status
 
 from ..core.model import FAR_AWAY, CompiledRobot, CompiledSubtask, Ctx, TaskModel
-from ..core.presence import HumanJudge, row_faults
+from ..core.presence import HumanJudge, observation_faults
 from ..core.task import TaskSpec
 from ..core.types import Observation, ObservationError, Presence
 
@@ -343,9 +343,7 @@ class PyTreesPlanner:
         Q = obs.orientations.tolist() if obs.orientations is not None else None
         m = self.model
         hr = range(m.n_robots, m.n_robots + len(m.human_idx))
-        faults = row_faults(P, obs.valid.tolist() if obs.valid is not None else None, Q,
-                            obs.stamps.tolist() if obs.stamps is not None else None, t,
-                            m.bounds, hr, self._trig.max_pose_age)
+        faults = observation_faults(m, obs, P, Q)
         bad = {b for b in faults if b not in hr}
         for b in bad:
             P[b] = FAR_AWAY

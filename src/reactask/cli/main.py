@@ -21,6 +21,7 @@ from rich.text import Text
 
 from ..core.reaction import MatrixError, builtin_matrix
 from ..core.task import SpecError
+from ..deploy.session import DEFAULT_MAX_AGE
 
 app = typer.Typer(
     add_completion=False,
@@ -693,7 +694,7 @@ def serve(
                                "listening on tcp/127.0.0.1:PORT only, multicast scouting off)."),
     port: int = typer.Option(7447, "--port", help="Loopback port to listen on (without "
                                                   "--config)."),
-    max_age: float = typer.Option(0.2, "--max-age", help="Seconds without a fresh observation "
+    max_age: float = typer.Option(DEFAULT_MAX_AGE, "--max-age", help="Seconds without a fresh observation "
                                   "before every robot is stopped (HM)."),
     mcap: Optional[Path] = typer.Option(None, "--mcap", help="Record every tick to this MCAP "
                                         "file."),

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Callable
 
 from . import expr as E
+from .types import _short
 
 if TYPE_CHECKING:
     from .task import RobotSpec, SubtaskSpec, TaskSpec
@@ -460,12 +461,6 @@ class TaskModel:
 
 class _RefError(Exception):
     pass
-
-
-def _short(text: str) -> str:
-    from .task import _short as short
-
-    return short(text)
 
 
 def cell_bounds(spec: "TaskSpec") -> tuple[Vec3, Vec3]:

@@ -61,6 +61,24 @@ class HumanView(NamedTuple):
     why: str
 
 
+def in_cell(bounds, p) -> bool:
+    """Whether point ``p`` lies inside the cell's bounds (``TaskModel.bounds``); NaN does not.
+    :func:`row_faults` makes the same test inline, per row."""
+    (x0, y0, z0), (x1, y1, z1) = bounds
+    x, y, z = p
+    return x0 <= x <= x1 and y0 <= y <= y1 and z0 <= z <= z1
+
+
+def observation_faults(model, obs, P: list, Q: list | None) -> dict[int, str]:
+    """:func:`row_faults` of an observation for ``model`` (a TaskModel), ``P`` and ``Q`` its
+    positions and orientations as lists (for the adapters; the engine calls row_faults with its
+    cached rows)."""
+    return row_faults(P, obs.valid.tolist() if obs.valid is not None else None, Q,
+                      obs.stamps.tolist() if obs.stamps is not None else None, obs.time,
+                      model.bounds, range(model.n_robots, model.n_robots + len(model.human_idx)),
+                      model.spec.trigger.max_pose_age)
+
+
 def row_faults(P: list, valid: list | None, Q: list | None, stamps: list | None, t: float,
                bounds, human_rows: range, max_pose_age: float) -> dict[int, str]:
     """The rows of one observation that cannot be used, each with why: "invalid",

@@ -14,6 +14,7 @@ from typing import Any, Mapping
 
 from .expr import ExprError, parse
 from .reaction import CoefficientMatrix, builtin_matrix
+from .types import _short
 
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
@@ -62,13 +63,6 @@ def _vec(path: str, value: Any, n: int = 3) -> tuple[float, ...]:
     if len(out) != n or not all(math.isfinite(v) for v in out):
         raise SpecError(path, f"expected a list of {n} finite numbers, got {_short(value)}")
     return out
-
-
-def _short(value: Any) -> str:
-    """A value for an error message: a 400-digit number or a 2000-character expression is not
-    worth printing whole on the one line of an error."""
-    text = repr(value)
-    return text if len(text) <= 80 else f"{text[:60]}... ({len(text)} characters)"
 
 
 def _quat(path: str, value: Any) -> Quat:

@@ -120,8 +120,10 @@ class Observation:
 
 
 def _short(value: object) -> str:
+    """A value for the one line of an error message: a 400-digit number or a 2000-character
+    expression is not worth printing whole."""
     text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
+    return text if len(text) <= 80 else f"{text[:60]}... ({len(text)} characters)"
 
 
 def _describe(a: object) -> str:

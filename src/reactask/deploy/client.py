@@ -39,14 +39,14 @@ from typing import Any, Callable, Mapping
 from ..core.types import Decision, ModeSwitch, Observation
 from .schema import (SchemaError, decision_from_dict, encode_observation,
                      encode_observation_of, stop_decision, switch_from_dict)
-from .session import DEFAULT_PORT, _zenoh, cell_prefix, loopback_config, open_session
+from .session import (DEFAULT_MAX_AGE, DEFAULT_PORT, _zenoh, cell_prefix, loopback_config,
+                      open_session)
 
 STALE_DECISION = "stale-decision"  # the robot's latest decision is older than max_age
 NO_DECISION = "no-decision"  # no decision for the robot was ever received
 CLIENT_STOPS = (STALE_DECISION, NO_DECISION)  # the stops decisions() makes itself
 NODE_STOPS = (  # stops that are not answers of the engine: the node's own, and the client's
     "no-observation", "stale-observation", "engine-error") + CLIENT_STOPS
-DEFAULT_MAX_AGE = 0.2  # s: the node's default max_age, until its status says otherwise
 _KEEP_SWITCHES = 4096  # ticks of mode switches kept for wait_switches
 
 

@@ -78,11 +78,13 @@ from collections import Counter
 from typing import Any, Iterable
 
 from ..core.engine import Engine, EngineOptions
+from ..core.presence import in_cell
 from ..core.task import TaskSpec
 from ..core.types import Decision, Observation, ObservationError, Presence, Tick
 from .schema import (MAX_MESSAGE_BYTES, SchemaError, decode_observation, encode_decision,
                      modes_dict, monitor_dict, stop_decision)
-from .session import DEFAULT_PORT, cell_prefix, check_name, loopback_config, open_session
+from .session import (DEFAULT_MAX_AGE, DEFAULT_PORT, cell_prefix, check_name, loopback_config,
+                      open_session)
 
 STATUS_SCHEMA = "reactask.status/1"
 STOP_RATE_HZ = 20.0
@@ -152,7 +154,7 @@ class ReactaskNode:
     """
 
     def __init__(self, spec: TaskSpec, cell: str, *, config: Any = None,
-                 port: int = DEFAULT_PORT, max_age: float = 0.2,
+                 port: int = DEFAULT_PORT, max_age: float = DEFAULT_MAX_AGE,
                  options: EngineOptions | None = None, recorders: Iterable[Any] = (),
                  stop_rate: float = STOP_RATE_HZ) -> None:
         if not (isinstance(max_age, (int, float)) and math.isfinite(max_age) and max_age > 0):
@@ -294,16 +296,10 @@ class ReactaskNode:
         valid = obs.valid
         for r, row in zip(self.robots, self._robot_rows):
             p = pos[row]
-            if (valid is None or valid[row]) and self._in_cell(p):
+            # a pose the engine refuses as implausible must not become a stop's target
+            if (valid is None or valid[row]) and in_cell(self._bounds, p):
                 self._hold[r] = (float(p[0]), float(p[1]), float(p[2]))
         self._publish_tick(obs, tick, t_pub, seq)
-
-    def _in_cell(self, p: Any) -> bool:
-        """A robot pose a stop may hold at: inside the cell's bounds (NaN is not; a pose the
-        engine refuses as implausible must not become a stop's target)."""
-        x, y, z = float(p[0]), float(p[1]), float(p[2])
-        (x0, y0, z0), (x1, y1, z1) = self._bounds
-        return x0 <= x <= x1 and y0 <= y <= y1 and z0 <= z <= z1
 
     def _reject(self, reason: str, detail: str) -> None:
         self.reasons[reason] += 1

@@ -22,6 +22,8 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 DEFAULT_PORT = 7447
+# s: the node's default --max-age (and a client's until the node's status says otherwise)
+DEFAULT_MAX_AGE = 0.2
 LOOPBACK = "127.0.0.1"
 
 

@@ -19,7 +19,7 @@ import math
 from typing import Any, Sequence
 
 from ..core.model import FAR_AWAY, Ctx, TaskModel
-from ..core.presence import row_faults
+from ..core.presence import observation_faults
 from ..core.types import Decision, Observation, Presence
 
 __all__ = ["FEATURE_KEYS", "tick_features"]
@@ -34,16 +34,13 @@ def _r(x: float | None) -> float | None:
     return round(x, _DIGITS)
 
 
-def _ctx(model: TaskModel, obs: Observation, max_pose_age: float) -> tuple[Ctx, set[int]]:
+def _ctx(model: TaskModel, obs: Observation) -> tuple[Ctx, set[int]]:
     P = obs.positions.tolist()
     Q = obs.orientations.tolist() if obs.orientations is not None else None
-    hr = range(model.n_robots, model.n_robots + len(model.human_idx))
     # The rows the engine cannot use, by the engine's own rule (core.presence); a person reads
     # as far away unless reported tracked with a usable pose (the engine's judgement over time,
     # an absence held or a jump, is not repeated here).
-    bad = set(row_faults(P, obs.valid.tolist() if obs.valid is not None else None, Q,
-                         obs.stamps.tolist() if obs.stamps is not None else None, obs.time,
-                         model.bounds, hr, max_pose_age))
+    bad = set(observation_faults(model, obs, P, Q))
     for h, idx in enumerate(model.human_idx):
         if (obs.humans[h] if obs.humans is not None else Presence.TRACKED) is not \
                 Presence.TRACKED:
@@ -57,7 +54,7 @@ def tick_features(model: TaskModel, obs: Observation, decisions: Sequence[Decisi
                   ) -> dict[str, dict[str, Any]]:
     """``{robot: {"subtask", "l1", "l2", "l3", "h"}}`` for the subtask each decision is on
     (all ``None`` when a robot is idle or before its first subtask)."""
-    ctx, bad = _ctx(model, obs, model.spec.trigger.max_pose_age)
+    ctx, bad = _ctx(model, obs)
     P = ctx.P
     dist = math.dist
     out: dict[str, dict[str, Any]] = {}
