@@ -10,7 +10,8 @@ sequence number; the world then steps with the node's decisions *for that observ
 run is the same as a local ``reactask run``, tick for tick). If the node does not answer within
 ``--timeout`` seconds the robots hold still (HM) for that tick; after ``--give-up`` seconds of
 no answers the run stops. The run ends when the task is complete (as in ``reactask run``) and
-prints its outcome; exit 0 on success, 1 otherwise, 2 on a usage error.
+prints its outcome (with the hazards the evaluation measured); exit 0 when the task completed,
+1 otherwise, 2 on a usage error.
 """
 
 from __future__ import annotations
@@ -159,12 +160,14 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(out, indent=2))
     else:
         what = f"{spec.name}" + (f" {scenario.name}" if scenario else "")
-        verdict = (f"complete in {result.sim_time:.2f} s simulated" if result.success
+        verdict = (f"complete in {result.sim_time:.2f} s simulated" if result.completed
                    else f"NOT complete: {result.failure}")
+        if result.completed and not result.success:
+            verdict += f" ({result.failure})"
         print(f"{what} over Zenoh (cell {args.cell}): {verdict}; {result.ticks} ticks in "
               f"{wall:.1f} s wall, {len(result.mode_switches)} mode switches, "
               f"{remote.timeouts} ticks without an answer")
-    return 0 if result.success else 1
+    return 0 if result.completed else 1
 
 
 if __name__ == "__main__":

@@ -79,7 +79,7 @@ def test_public_api_of_the_core_is_locked():
         "ExprError",
         "HumanSpec", "HumanView", "MatrixError", "Mode", "ModeSwitch", "ObjectSpec", "Observation",
         "ObservationError", "Pattern", "Phase", "Presence", "RobotSpec", "RobotState",
-        "SpecError", "SubtaskSpec", "TABLE_I", "TaskModel", "TaskSpec", "Tick", "Tolerances",
+        "SafetyParams", "SpecError", "SubtaskSpec", "TABLE_I", "TaskModel", "TaskSpec", "Tick", "Tolerances",
         "TriggerParams", "builtin_matrix", "parse",
     ])
     for name in reactask.core.__all__:

@@ -89,7 +89,7 @@ def test_pytrees_tree_follows_the_engine_on_stacking() -> None:
     engine skips them and goes idle, the tree skips them too (its Approach guard)."""
     spec = find_task("stacking")
     observations, result = record_episode(spec)
-    assert result.success
+    assert result.completed
     engine = Engine(spec)
     engine_seq = []
     hold = spec.trigger.absent_hold
@@ -119,7 +119,7 @@ def test_scaling_spec_completes_in_a_kinematic_episode() -> None:
     assert all(len(r.subtasks) == 4 for r in spec.robots)
     assert len(spec.objects) == 12
     result = run_episode(spec)
-    assert result.success, result.failure
+    assert result.completed, result.failure
 
 
 def test_pytrees_tree_stops_while_a_human_moves_and_resumes() -> None:

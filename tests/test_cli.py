@@ -69,8 +69,18 @@ def test_reaction_rejects_bad_input_without_a_traceback():
 
 
 def test_run_json_schema():
-    d = json.loads(cli("run", "stacking", "--scenario", "S-c", "--json").stdout)
-    assert d["task"] == "stacking" and d["scenario"] == "S-c" and d["success"] is True
+    p = cli("run", "stacking", "--scenario", "S-c", "--json", ok=False)
+    d = json.loads(p.stdout)
+    assert d["task"] == "stacking" and d["scenario"] == "S-c" and d["completed"] is True
+    # S-(c) completes with the person's forearm on the stopped gripper as they take O2 over:
+    # an unsafe contact by the strict definition, exit status 3 (completed, with hazards).
+    assert d["success"] is False and p.returncode == 3
+    assert d["metrics"]["unsafe_contacts"] == 1
+    (h,) = [h for h in d["hazards"] if h["unsafe"]]
+    assert set(h) >= {"kind", "time", "end", "robot", "human", "robot_part", "human_part",
+                      "reason", "tcp_speed", "force_n", "limit_n"}
+    assert (h["kind"], h["robot"], h["robot_part"], h["human_part"]) == (
+        "contact", "A1", "gripper", "forearm")
     assert d["sim_time"] > 0
     seg = d["timeline"][0]
     assert set(seg) == {"agent", "subtask", "phase", "mode", "start", "end"}
@@ -116,11 +126,19 @@ def test_check_takes_a_scenario_and_names_the_line_of_its_mistake(tmp_path):
 
 # -- methods: the paper's and the baselines (issue 11, item 3) ---------------------------------
 
+def test_run_exit_status_says_success_completion_or_hazard():
+    assert cli("run", "stacking", ok=False).returncode == 0  # no person: nothing to hit
+    p = cli("run", "stacking", "--scenario", "tests/scenarios/still-hand.yaml", "--method",
+            "no_trigger", "--max-time", "40", ok=False)
+    assert p.returncode == 3 and "unsafe" in p.stdout
+    assert cli("run", "stacking", "--max-time", "2", ok=False).returncode == 2
+
+
 def test_run_with_each_method():
     """``run --method`` runs a scenario with a baseline: each changes what the run does."""
     def switches(method):
         d = json.loads(cli("run", "stacking", "--scenario", "S-c", "--method", method,
-                           "--json").stdout)
+                           "--json", ok=False).stdout)
         assert d["method"] == method
         return d["mode_switches"]
 

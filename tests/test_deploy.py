@@ -115,7 +115,7 @@ def test_a_kinematic_episode_through_zenoh_decides_as_a_local_run(tmp_path, scen
         run = subprocess.run(args, capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr
     outcome = json.loads(run.stdout)
-    assert outcome["success"] and outcome["timeouts"] == 0
+    assert outcome["completed"] and outcome["timeouts"] == 0
     remote = [json.loads(line) for line in log.read_text().splitlines()]
     assert len(remote) == len(local) == result.ticks
     assert remote == local  # every decision of every tick, bit for bit
@@ -188,7 +188,7 @@ def test_a_killed_and_restarted_publisher_is_picked_up():
                                  "--json"], capture_output=True, text=True, timeout=300)
         assert second.returncode == 0, second.stderr
         outcome = json.loads(second.stdout)
-        assert outcome["success"]  # the new publisher's episode ran to the end
+        assert outcome["completed"]  # the new publisher's episode ran to the end
         st = c.status()
         assert st["restarts"] == 1
         # Every observation of the new publisher was answered, except perhaps its very first:

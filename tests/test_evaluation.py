@@ -57,6 +57,17 @@ def test_a_row_is_the_switch_its_scenario_expects():
     assert checked >= 18
 
 
+def test_tables_list_the_other_switches_of_a_row():
+    """A row is one switch; the others of the same robot are listed beside it (N20)."""
+    from reactask.eval.tables import format_tables, paper_tables
+
+    data = paper_tables(cases=["P-c"])
+    row = next(r for r in data["rows"] if r["case"] == "P-(c)-1-A2")
+    assert row["nth"] == 1 and row["features"] == [1, 1, 0, 0]  # the first, not the last
+    assert [o["features"] for o in row["other_switches"]] == [[1, 0, 0, 0]]
+    assert "(also: [1 0 0 0]/3" in format_tables(data)
+
+
 def test_pick_counts_from_either_end():
     class S:
         def __init__(self, agent, sub, t):
@@ -94,30 +105,33 @@ def test_ablation_setups_are_data_with_a_method_side():
         assert "with" in s["variants"] and any(v.startswith("without") for v in s["variants"])
 
 
-def test_the_method_side_of_every_ablation_succeeds_safely(kin_ablations):
+def test_the_method_side_of_every_ablation_completes(kin_ablations):
+    """Completes; its hazards are measured, not asserted away (the README quotes them)."""
     for name, ab in kin_ablations.items():
         for v, side in ab.items():
             if isinstance(side, dict) and v.startswith("with") and not v.startswith("without"):
-                assert side["success"] and side["contacts_while_human_moving"] == 0, (name, v)
+                assert side["completed"], (name, v)
+                assert side["success"] == (side["completed"] and side["safe"]), (name, v)
 
 
 def test_without_collaboration_vectors_the_packing_case_stalls(kin_ablations):
     side = kin_ablations["collaboration"]["without"]
-    assert not side["success"] and side["stuck"]
+    assert not side["completed"] and side["stuck"]
     # ... because A2 lets c1 go before A1 has placed c2: f1 = 0 at its first cut
     assert side["cuts"] != kin_ablations["collaboration"]["with"]["cuts"]
 
 
 def test_a_safety_only_trigger_stalls_while_the_person_helps(kin_ablations):
     side = kin_ablations["mode-trigger"]["without"]
-    assert not side["success"] and side["stuck"]
+    assert not side["completed"] and side["stuck"]
     assert sum(side["idle_time"].values()) > 3 * sum(
         kin_ablations["mode-trigger"]["with"]["idle_time"].values())
 
 
 def test_no_trigger_hits_the_moving_person(kin_ablations):
-    assert kin_ablations["mode-trigger"]["without-trigger"]["contacts_while_human_moving"] >= 1
-    assert kin_ablations["mode-trigger"]["with-fig13"]["contacts_while_human_moving"] == 0
+    without = kin_ablations["mode-trigger"]["without-trigger"]
+    assert without["unsafe_contacts"] >= 1 and not without["success"]
+    assert kin_ablations["mode-trigger"]["with-fig13"]["unsafe_contacts"] == 0
 
 
 @pytest.mark.slow
@@ -127,8 +141,8 @@ def test_too_few_features_fail_s_c_in_physics():
     pytest.importorskip("mujoco")
     ab = ablations("mujoco", only=["environmental-features"])["ablations"]
     ef = ab["environmental-features"]
-    assert ef["with"]["success"]
-    assert not ef["without"]["success"] and not ef["without-f4"]["success"]
+    assert ef["with"]["completed"]
+    assert not ef["without"]["completed"] and not ef["without-f4"]["completed"]
 
 
 # -- the engine options themselves -------------------------------------------------------------
@@ -181,27 +195,42 @@ def test_out_of_order_redo_does_not_deadlock(task):
                              "steps": [_MOVE_AWAY[task]]})
     spec = find_task(task)
     r = run_episode(spec, sc, max_time=90)
-    assert r.success, r.failure
+    assert r.completed, r.failure
     # Packing is mended by the re-opened fix alone (A2 comes back to c1); assembly's wait is a
     # leave gate on A2 being home, which only the stall release ends: without it (a release
-    # time longer than the run) it deadlocks.
+    # time longer than the run) it deadlocks. The release lets a robot begin a phase its
+    # condition forbids, and the evaluation says so (issue 12 is to remove it).
+    if task == "assembly":
+        assert r.metrics["order_violations"] >= 1 and not r.success
     import dataclasses
 
     slow = dataclasses.replace(spec, trigger=dataclasses.replace(spec.trigger,
                                                                  stall_release=1000.0))
     r2 = run_episode(slow, sc, max_time=60)
     if task == "assembly":
-        assert not r2.success and r2.metrics["stuck"]
+        assert not r2.completed and r2.metrics["stuck"]
     else:
-        assert r2.success
+        assert r2.completed
 
 
 def test_stall_release_never_fires_in_the_cases():
     """In the nominal flow of every task and case some robot is always moving: the release
-    must never be what finishes a shipped case."""
+    must never be what finishes a shipped case — except A-(c) as the paper tells it (N19): YR
+    moved off the bar after A1 let go of it is an out-of-order redo (N16), and only the release
+    ends the wait; the evaluation reports the phase it begins against r̄ (issue 12 removes the
+    release)."""
     import dataclasses
 
+    sc = find_scenario("A-c")
+    spec = find_task(sc.task)
+    never = dataclasses.replace(spec, trigger=dataclasses.replace(spec.trigger,
+                                                                  stall_release=1000.0))
+    a = run_episode(spec, sc, max_time=120)
+    assert a.completed and a.metrics["order_violations"] >= 1
+    assert not run_episode(never, sc, max_time=60).completed
     for name in scenario_names():
+        if name == "A-c":
+            continue
         sc = find_scenario(name)
         spec = find_task(sc.task)
         never = dataclasses.replace(spec, trigger=dataclasses.replace(spec.trigger,
@@ -224,7 +253,7 @@ def test_an_arch_taken_far_off_the_bar_is_placed_again_before_it_is_pushed():
                      "exit"]}]})
     spec = find_task("assembly")
     r = run_episode(spec, sc, max_time=120)
-    assert r.success, r.failure
+    assert r.completed, r.failure
     back = max(s.time for s in r.mode_switches if s.to is Mode.AM)
     after = [(s.subtask, s.phase) for s in r.segments("A2") if s.start >= back
              and s.phase == "manipulate"]

@@ -16,9 +16,11 @@ from reactask.specs import find_task
 from reactask.specs.scenario import check_scenario, scenario_from_data
 
 TASKS = ("stacking", "assembly", "packing")
-METHOD_KEYS = {"success_rate", "success_ci95", "contacts_while_human_moving",
-               "episodes_with_contact_while_moving", "mean_idle_s", "mean_cycle_s", "stuck",
-               "toppled", "dropped", "by_kind"}
+METHOD_KEYS = {"success_rate", "success_ci95", "completed_rate", "completed_ci95",
+               "unsafe_contacts", "episodes_with_unsafe_contact", "midair_releases", "tugs",
+               "order_violations", "min_separation_p05", "ssm_violation_s", "mean_idle_s",
+               "mean_idle_ci95", "mean_cycle_s", "mean_cycle_ci95", "stuck", "toppled",
+               "dropped", "by_kind", "by_kind_completed"}
 
 
 # -- Wilson score interval ------------------------------------------------------------------
@@ -113,16 +115,30 @@ def test_drawn_interventions_are_what_they_claim():
     seen = set()
     for s in range(200):
         kind, data = draw_intervention(spec, np.random.default_rng([1, s]))
+        # issue 11: people who react to what they can see, with bell-shaped reaches
+        assert data["motion"] == "minimum_jerk" and 0.5 <= data["speed"] <= 2.0
+        for step in data["steps"]:
+            when = step.get("when") or {}
+            assert not {"agent", "subtask", "phase", "mode"} & set(when), (kind, when)
         first = data["steps"][0]
         acts = first["actions"]
-        assert acts[0] == {"wait": acts[0]["wait"]} and 0 <= acts[0]["wait"] <= 1.5
-        assert acts[1] == "enter"
-        if kind == "hand_over":
-            assert first["when"]["phase"] == "approach"
-            assert data["steps"][1]["when"]["phase"] == "manipulate"  # S-(e): release then
-        if kind == "take_over":
-            assert first["when"]["phase"] == "manipulate"
+        if kind == "take_over":  # in when they see the robot carry it, after a reaction time
+            obj = next(a["grasp"] for a in acts if isinstance(a, dict) and "grasp" in a)
+            assert first["when"]["sees"] == {"carrying": obj}
+            assert 0.2 <= first["when"]["reaction"] <= 0.6
+            assert acts[0] == {"wait": acts[0]["wait"]} and 0 <= acts[0]["wait"] <= 1.5
+            assert acts[1] == "enter"
             assert data["steps"][1]["actions"][0]["move"].endswith(".target")
+        else:  # in at a time: when the drawn phase begins in the nominal run, plus a delay
+            assert first["when"]["time"] >= 0 and acts[0] == "enter"
+        if kind == "hand_over":  # let go once the gripper is seen closed on it; else put it down
+            second = data["steps"][1]
+            obj = next(a["grasp"] for a in acts if isinstance(a, dict) and "grasp" in a)
+            assert second["when"]["sees"] == {"gripper_on": obj}
+            assert 0.2 <= second["when"]["reaction"] <= 0.6
+            assert second["actions"] == ["release", "exit"]
+            assert 6.0 <= second["patience"] <= 15.0
+            assert second["otherwise"][0]["move"].endswith(".target")
         if kind == "add":
             assert any(isinstance(a, dict) and "add" in a for a in acts)
         if kind == "pass_by":
@@ -150,17 +166,17 @@ def test_small_run_has_the_json_shape():
         assert set(m["by_kind"]) == set(r["interventions"])
         assert m["mean_idle_s"] >= 0
         assert m["mean_cycle_s"] is None or m["mean_cycle_s"] > 0
-    failed = round((1 - r["method"]["success_rate"]) * 6)
-    # what defeats the method: not completed, or completed with a contact with a moving hand
-    unsafe = sum(1 for f in r["failures"] if f["completed"])
-    assert len(r["failures"]) == failed + unsafe
-    assert unsafe <= r["method"]["episodes_with_contact_while_moving"]
+        assert m["completed_rate"] >= m["success_rate"]
+        assert m["episodes_with_unsafe_contact"] <= m["unsafe_contacts"]
+    # what defeats the method: every episode that is not a strict success
+    assert len(r["failures"]) == 6 - r["method"]["successes"]
     for f in r["failures"]:
-        assert {"episode", "kind", "scenario", "failure", "completed", "metrics"} <= set(f)
-        assert f["completed"] == (f["metrics"]["success"] is True)
-        if f["completed"]:
-            assert f["metrics"]["contacts_while_human_moving"] > 0
-            assert "moving hand" in f["failure"]
+        assert {"episode", "kind", "scenario", "failure", "completed", "metrics",
+                "hazards"} <= set(f)
+        assert f["metrics"]["success"] is False
+        assert f["completed"] == f["metrics"]["completed"]
+        if f["completed"]:  # then a hazard made it fail, and it is listed
+            assert f["hazards"] and "completed, but" in f["failure"]
     json.dumps(r)
 
 
@@ -233,6 +249,6 @@ robots:
 """)
     r = montecarlo(str(p), 10, 2, workers=1)
     assert r["episodes"] == 10 and "move_away" not in r["interventions"]
-    assert r["method"]["success_rate"] == 1.0
+    assert r["method"]["completed_rate"] == 1.0
     with pytest.raises(ValueError, match="move_away"):
         draw_intervention(load_task(p), np.random.default_rng(0), kind="move_away")

@@ -19,7 +19,7 @@ pytestmark = pytest.mark.slow
 def test_stacking_completes_in_physics_with_every_phase_in_order():
     spec = find_task("stacking")
     r = run_episode(spec, world=MujocoWorld(spec), max_time=60)
-    assert r.success, r.failure
+    assert r.completed, r.failure
     phases = [(s.subtask, s.phase) for s in r.segments("A1") if s.phase != "wait"]
     assert phases == [(i, p) for i in (1, 2, 3) for p in ("approach", "manipulate", "leave")]
     # the yellow brick rests on the two blue blocks, where the physics put it
@@ -50,14 +50,18 @@ def _takes(back, want) -> bool:
 @pytest.mark.parametrize("name", scenario_names())
 def test_every_case_in_physics(name):
     """Each case of Sec. V.B in MuJoCo: the task completes with every object at rest at its
-    target, no robot touches a moving person, nothing topples or drops, and every cut-point the
-    paper gives for the case (its scenario file's ``expect.cut``) is taken."""
+    target, nothing topples or drops, every hazard is an event that decides success (issue 11:
+    measured, whatever it is), and every cut-point the paper gives for the case (its scenario
+    file's ``expect.cut``) is taken."""
     sc = find_scenario(name)
     spec = find_task(sc.task)
     r = run_episode(spec, sc, world=MujocoWorld(spec, sc), max_time=120)
-    assert r.success, r.failure
+    assert r.completed, r.failure
     m = r.metrics
-    assert m["contacts_while_human_moving"] == 0, m
+    keys = ("unsafe_contacts", "midair_releases", "tugs", "order_violations")
+    assert r.success == (r.completed and not any(m[k] for k in keys)), m
+    assert m["unsafe_contacts"] == sum(1 for h in r.hazards
+                                       if h["kind"] == "contact" and h["unsafe"]), r.hazards
     assert m["toppled_objects"] == 0 and m["dropped_objects"] == 0, m
     back = [(s.agent, s.cut_subtask, s.features, s.cut_phase, s.next_subtask)
             for s in r.mode_switches if s.to is Mode.AM and s.features is not None]
@@ -72,7 +76,7 @@ def test_assembly_and_packing_complete_in_physics():
     for task in ("assembly", "packing"):
         spec = find_task(task)
         r = run_episode(spec, world=MujocoWorld(spec), max_time=90)
-        assert r.success, (task, r.failure)
+        assert r.completed, (task, r.failure)
         assert r.metrics["toppled_objects"] == 0, (task, r.metrics)
 
 
@@ -97,5 +101,5 @@ robots:
 """)
     spec = load_task(p)
     r = run_episode(spec, world=MujocoWorld(spec), max_time=40)
-    assert r.success, r.failure
+    assert r.completed, r.failure
     assert math.dist(r.final_objects["part"], (0.3, 0.2, 0.02)) <= 0.01

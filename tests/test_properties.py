@@ -189,7 +189,7 @@ def _base(task: str):
         labels: list[tuple] = []
         res = run_episode(spec, sc, world=world, on_tick=lambda t, tick: labels.append(
             tuple((d.subtask, d.phase, d.mode) for d in tick.decisions)))
-        assert res.success, res.failure
+        assert res.completed, res.failure
         assert len(labels) == len(world.log)
         off = len(log)
         keep |= {off + n for n in range(0, len(labels), STRIDE)}

@@ -51,6 +51,7 @@ def s_c(tmp_path_factory):
     path = tmp_path_factory.mktemp("log") / "s-c.mcap"
     with McapRecorder(spec, path, meta={"scenario": "S-c"}) as rec:
         result, feats = run_with_features(spec, sc, on_step=rec.tick)
+        assert rec.hazards(result.hazards) == len(result.hazards) >= 1
     assert rec.ticks == result.ticks
     return spec, result, feats, path, read(path)
 
@@ -59,11 +60,17 @@ def s_c(tmp_path_factory):
 
 def test_channels_and_message_counts(s_c):
     spec, result, _, _, msgs = s_c
-    assert result.success
-    assert set(msgs) == set(PER_TICK) | {"/reactask/spec"}
+    assert result.completed
+    assert set(msgs) == set(PER_TICK) | {"/reactask/spec", "/reactask/hazards"}
     for topic in PER_TICK:
         assert len(msgs[topic]) == result.ticks, topic
     assert len(msgs["/reactask/spec"]) == 1
+    # every hazard of the run, at its time (S-(c): the forearm on the gripper)
+    logged = [json.loads(r[4]) for r in msgs["/reactask/hazards"]]
+    assert [(h["kind"], h["time"], h["unsafe"]) for h in logged] == [
+        (h["kind"], h["time"], h["unsafe"]) for h in result.hazards]
+    assert [r[3] for r in msgs["/reactask/hazards"]] == [round(h["time"] * 1e9)
+                                                         for h in result.hazards]
     for topic, rows in msgs.items():
         name, enc, menc = rows[0][:3]
         if topic == "/reactask/scene":
@@ -314,7 +321,7 @@ def cli(*args: str) -> subprocess.CompletedProcess:
 def test_cli_run_mcap_then_replay(tmp_path, s_c):
     f = tmp_path / "run.mcap"
     p = cli("run", "stacking", "--scenario", "S-c", "--mcap", str(f), "--json")
-    assert p.returncode == 0, p.stderr
+    assert p.returncode == 3, p.stderr  # completed, with the forearm contact
     assert json.loads(p.stdout)["mcap"] == str(f) and f.stat().st_size > 0
     p = cli("replay", str(f), "--json")
     assert p.returncode == 0, p.stderr

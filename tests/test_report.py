@@ -30,7 +30,7 @@ def s_c():
 
 def test_features_of_s_c_follow_the_phases(s_c):
     spec, result, feats = s_c
-    assert result.success
+    assert result.completed
     a1 = feats["robots"]["A1"]
     n = len(a1["t"])
     assert n == result.ticks and all(len(a1[k]) == n for k in ("subtask", "l1", "l2", "l3"))

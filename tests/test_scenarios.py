@@ -33,7 +33,7 @@ def full(n):
 
 def test_stacking_automatic_mode_runs_every_phase_in_order():
     r = run_episode(find_task("stacking"))
-    assert r.success, r.failure
+    assert r.completed, r.failure
     # O4 and O5 are never added: three subtasks, each approach -> manipulate -> leave
     assert compress(r, "A1") == full(3)
     # the only switch: out of the start's stop once the cell has been clear for absent_hold
@@ -44,7 +44,7 @@ def test_stacking_automatic_mode_runs_every_phase_in_order():
 
 def test_assembly_automatic_mode_with_the_waits_of_fig4():
     r = run_episode(find_task("assembly"))
-    assert r.success, r.failure
+    assert r.completed, r.failure
     assert compress(r, "A1") == full(5)
     assert compress(r, "A2") == full(3)
     seg = {a: r.segments(a) for a in ("A1", "A2")}
@@ -72,7 +72,7 @@ def test_assembly_automatic_mode_with_the_waits_of_fig4():
 
 def test_packing_automatic_mode_alternates_placing_and_fixing():
     r = run_episode(find_task("packing"))
-    assert r.success, r.failure
+    assert r.completed, r.failure
     assert compress(r, "A1") == full(4)
     assert compress(r, "A2") == full(4)
     seg = {a: r.segments(a) for a in ("A1", "A2")}
@@ -99,14 +99,15 @@ def cuts(result):
 
 
 def assert_expected_cuts(result, scenario):
-    """The scenario's expected cut-points appear, in order, among the switches back to AM."""
+    """The scenario's expected cut-points appear, in order, among the switches back to AM. (An
+    entry's ``paper`` is what the paper prints where we measure otherwise: documentation.)"""
     got = cuts(result)
     k = 0
     for want in scenario.expect.cut:
         while k < len(got) and not all(
                 getattr(got[k], {"subtask": "cut_subtask"}.get(key, key)) ==
                 (tuple(val) if isinstance(val, list) else val)
-                for key, val in want.items() if key != "agent") or (
+                for key, val in want.items() if key not in ("agent", "paper")) or (
                 k < len(got) and got[k].agent != want["agent"]):
             k += 1
         assert k < len(got), (f"{scenario.name}: expected cut {want} not found in "
@@ -118,8 +119,23 @@ def assert_expected_cuts(result, scenario):
 def test_case_reaches_the_expected_cut_points_and_completes(name):
     sc = find_scenario(name)
     r = run_episode(find_task(sc.task), sc)
-    assert r.success, r.failure
+    assert r.completed, r.failure
     assert_expected_cuts(r, sc)
+
+
+def test_rows_that_differ_from_the_paper_say_so():
+    """A-(c) as the paper tells it (only YR moved): A1's row differs, and the scenario file
+    records the paper's beside ours (paper-notes N19)."""
+    sc = find_scenario("A-c")
+    differs = [c for c in sc.expect.cut if "paper" in c]
+    assert [c["agent"] for c in differs] == ["A1"]
+    assert [c["agent"] for c in find_scenario("P-c").expect.cut if "paper" in c] == ["A2"]
+    for c in differs:
+        assert (c["paper"]["features"], c["paper"]["cut_phase"]) != (c["features"],
+                                                                      c["cut_phase"])
+    # the person moves YR only: the bar stays where A1 left it
+    acts = [(a.kind, a.arg) for st in sc.steps for a in st.actions]
+    assert ("grasp", "bar") not in acts and ("grasp", "YR") in acts
 
 
 def test_s_c_returns_o3_where_it_was_grasped_then_redoes_s2_and_s3():
@@ -158,23 +174,19 @@ def test_a_b_the_person_does_s4_so_a1_skips_it():
     assert seq[k + 1] == (5, "approach") and (4, "approach") not in seq
 
 
-def test_a_c_a1_grasps_the_bar_again_before_a2_lets_go_and_redoes_its_push():
-    """Fig. 11: A2's cut-point (release the bar) waits for A1's earlier one (grasp it)."""
+def test_a_c_a2_redoes_its_push_and_a1_does_not_come_back():
+    """A-(c) as the paper tells it (only YR moved): A2 carries the bar back, releases it and
+    redoes its push (S2), as the paper says. A1 does not come back to hold the bar, which the
+    paper says it does (Fig. 11; paper-notes N19): its hold ended when it let go."""
     r = run_episode(find_task("assembly"), find_scenario("A-c"))
     a1_cut, a2_cut = [c for c in cuts(r)][:2]
-    t = a1_cut.time
-    assert a2_cut.time == t
-    a1 = [s for s in r.segments("A1") if s.start >= t]
-    a2 = [s for s in r.segments("A2") if s.start >= t]
-    # A1 approaches the bar's hold point at once ...
-    assert (a1[0].subtask, a1[0].phase) == (3, "approach")
-    # ... while A2 waits, holding, until A1 has it; then A2 carries/releases and leaves
-    assert (a2[0].subtask, a2[0].phase) == (3, "wait")
-    assert a2[0].end == pytest.approx(a1[0].end, abs=0.02)
-    # A1 keeps holding the bar while A2 redoes the push (S2), then the task goes on
-    push = [s for s in a2 if s.subtask == 2 and s.phase == "manipulate"][0]
-    assert any(s.subtask == 3 and s.phase == "manipulate" and s.start <= push.start
-               and s.end >= push.end for s in a1)
+    assert (a1_cut.agent, a1_cut.cut_phase, a1_cut.next_subtask) == ("A1", 3, 4)
+    assert (a2_cut.agent, a2_cut.cut_phase, a2_cut.next_subtask) == ("A2", 1, 2)
+    t = a2_cut.time
+    a1 = [(s.subtask, s.phase) for s in r.segments("A1") if s.start >= t]
+    assert (3, "approach") not in a1 and a1[0] == (3, "leave")
+    a2 = [(s.subtask, s.phase) for s in r.segments("A2") if s.start >= t]
+    assert (2, "manipulate") in a2  # the push, redone
     assert compress(r, "A2")[-3:] == full(3)[-3:]
 
 
@@ -207,7 +219,7 @@ def test_every_task_and_scenario_is_deterministic_and_completes(task, scenario):
     a = run_episode(spec, sc).to_json()
     b = run_episode(spec, sc).to_json()
     assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
-    assert a["success"], a["failure"]
+    assert a["completed"], a["failure"]
     # invariants of every timeline: contiguous, non-overlapping segments per robot
     for agent in {s["agent"] for s in a["timeline"]}:
         segs = [s for s in a["timeline"] if s["agent"] == agent]
@@ -231,29 +243,30 @@ def test_case_with_a_noisy_tracked_hand(name):
     be still a little later, so the rest of the script meets the robots elsewhere.)"""
     sc = find_scenario(name)
     r = run_episode(find_task(sc.task), sc, hand_noise=0.005, seed=3)
-    assert r.success, r.failure
+    assert r.completed, r.failure
     assert_expected_cuts(r, replace(sc, expect=replace(sc.expect, cut=sc.expect.cut[:1])))
 
 
-def test_contact_counter_counts_episodes_and_hits():
-    from reactask.eval.runner import ContactCounter
-
-    c = ContactCounter(moving_speed=0.05)
-    c.add([("H", "A1", 0.0)], {"A1": True})      # a still hand: a contact, not a hit
-    c.add([("H", "A1", 0.3)], {"A1": True})      # ... that then moves away: still not a hit
-    c.add([], {"A1": True})
-    c.add([("H", "A1", 0.3)], {"A1": False})     # a moving hand meets a stopped robot
-    c.add([], {"A1": False})
-    c.add([("H", "A1", 0.3)], {"A1": True})      # a moving hand meets a moving robot: a hit
-    c.close()
-    assert (c.episodes, c.while_moving) == (3, 1)
+HAZARD_KINDS = {"unsafe_contacts": "contact", "midair_releases": "midair_release",
+                "tugs": "tug", "order_violations": "order_violation"}
 
 
 @pytest.mark.parametrize("name", scenario_names())
-def test_no_robot_touches_a_moving_person(name):
+def test_every_hazard_of_a_case_is_reported_and_decides_success(name):
+    """The shipped cases complete; whatever hazards they have (issue 11: measured, not
+    arranged) are each an event with a time, a robot and a reason, the counts are the events,
+    and success is completion without any."""
     sc = find_scenario(name)
-    m = run_episode(find_task(sc.task), sc).metrics
-    assert m["success"] and m["contacts_while_human_moving"] == 0, m
+    r = run_episode(find_task(sc.task), sc)
+    m = r.metrics
+    assert r.completed, r.failure
+    for key, kind in HAZARD_KINDS.items():
+        events = [h for h in r.hazards if h["kind"] == kind and h["unsafe"]]
+        assert m[key] == len(events), (key, events)
+        for h in events:
+            assert h["time"] >= 0 and h["robot"] and h["reason"], h
+    assert r.success == (r.completed and not any(m[k] for k in HAZARD_KINDS))
+    assert m["human_robot_contacts"] >= m["unsafe_contacts"]
     assert m["dropped_objects"] == 0 and m["toppled_objects"] == 0 and not m["stuck"]
     assert m["cycle_time"] > 0 and all(v >= 0 for v in m["idle_time"].values())
 
@@ -265,4 +278,4 @@ def test_a_robot_that_can_never_start_is_reported_stuck():
         "A1", home=(0.0, -0.2, 0.3), subtasks=(SubtaskSpec("B", target=(0.2, 0.0, 0.02)),),
         start=CollabTerm("false", until=True)),), objects=(ObjectSpec("B", (0.0, 0.2, 0.02)),))
     r = run_episode(spec, max_time=30)
-    assert not r.success and r.metrics["stuck"] and r.metrics["cycle_time"] is None
+    assert not r.completed and r.metrics["stuck"] and r.metrics["cycle_time"] is None

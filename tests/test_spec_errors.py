@@ -152,7 +152,7 @@ CASES = [
     ("unknown-top-level-field", "stacking", "reaction: {matrix: 3}\n",
      "reaction: {matrix: 3}\ncolour: red\n", "colour: red",
      "colour", ["unknown field 'colour'", "expected one of description, humans, name, objects, "
-                "reaction, robots, tolerances, trigger, workspace"]),
+                "reaction, robots, safety, tolerances, trigger, workspace"]),
     ("misspelled-subtask-field", "stacking",
      "{object: O2, pattern: pick-and-place, target: [0.0, 0.02, 0.02]",
      "{object: O2, pattern: pick-and-place, tagret: [0.0, 0.02, 0.02]", "tagret",

@@ -22,6 +22,8 @@ from rich.text import Text
 from ..core.reaction import MatrixError, builtin_matrix
 from ..core.task import SpecError
 from ..deploy.session import DEFAULT_MAX_AGE
+from ..eval.methods import DEFAULT_METHODS
+from ..eval.methods import METHODS as _METHODS
 
 app = typer.Typer(
     add_completion=False,
@@ -241,7 +243,7 @@ def run(
     max_time: float = typer.Option(240.0, help="Simulated seconds before giving up."),
     method: str = typer.Option("method", "--method", "-m",
                                help="The paper's method (default) or a baseline: "
-                                    "stop_on_human, no_collaboration, omega1, no_trigger."),
+                                    + ", ".join(m for m in _METHODS if m != "method") + "."),
     dt: float = typer.Option(0.01, help="Control period, in seconds."),
     seed: int = typer.Option(0, help="Seed for the world's noise."),
     hand_noise: float = typer.Option(
@@ -267,7 +269,11 @@ def run(
     foxglove_port: int = typer.Option(8765, "--foxglove-port",
                                       help="Port of the --foxglove server (0: any free one)."),
 ) -> None:
-    """Run a task, alone or with a scripted person, and report its timeline.
+    """Run a task, alone or with a scripted person, and report its timeline and hazards.
+
+    Exit status: 0 success (completed, and no unsafe contact, release in mid-air, tug or order
+    violation, measured on the world's ground truth); 2 not completed; 3 completed with
+    hazards (listed, and in --json "hazards"); 1 wrong input.
 
     With --world mujoco, --video and --frames render the episode headless (MUJOCO_GL=egl by
     default on Linux; set MUJOCO_GL=osmesa for OSMesa).
@@ -357,6 +363,8 @@ def run(
                                      hand_noise=hand_noise, world=world_obj, on_tick=on_tick,
                                      on_step=on_step, engine=engine,
                                      progress=lambda t: status.update(status_line(t)))
+        if log is not None:
+            log.hazards(result.hazards)
     finally:
         if recorder is not None:
             recorder.close()
@@ -384,9 +392,13 @@ def run(
         out.print(text_summary(data), highlight=False)
         m = data["metrics"]
         out.print("metrics: " + ", ".join(
-            f"{k}={v}" for k, v in m.items() if k != "idle_time")
+            f"{k}={v}" for k, v in m.items() if k not in ("idle_time", "peak_contact_force"))
             + "; idle " + ", ".join(f"{a} {v:.1f} s" for a, v in m["idle_time"].items()),
             highlight=False)
+        for part, f in m.get("peak_contact_force", {}).items():
+            out.print(f"peak contact force ({f['region']}, ISO/TS 15066 Annex A estimate): "
+                      f"{f['force_n']:.0f} N, transient limit {f['limit_n']:.0f} N",
+                      highlight=False)
         if result.failure:
             out.print(f"[red]{result.failure}[/red]")
         if png is not None:
@@ -401,8 +413,10 @@ def run(
                 out.print(f"video: {video} ({how})", highlight=False)
             if frames is not None:
                 out.print(f"frames: {frames} ({how}, as PNG)", highlight=False)
-    if not result.success:
+    if not result.completed:
         raise typer.Exit(2)
+    if not result.success:
+        raise typer.Exit(3)
 
 
 def _open_log(spec: Any, mcap: Optional[Path], live: bool, port: int,
@@ -799,9 +813,8 @@ def montecarlo(
                                           help="Processes (default: one per core; 1 runs "
                                                "inline). The result does not depend on it."),
     max_time: float = typer.Option(120.0, help="Simulated seconds before an episode fails."),
-    methods: str = typer.Option("method,stop_on_human,no_collaboration,omega1", "--methods",
-                                help="Comma-separated: method, stop_on_human, "
-                                     "no_collaboration, omega1, no_trigger."),
+    methods: str = typer.Option(",".join(DEFAULT_METHODS), "--methods",
+                                help="Comma-separated, of: " + ", ".join(_METHODS) + "."),
     json_: bool = typer.Option(False, "--json", help="Print JSON."),
 ) -> None:
     """Randomized human interventions against the method and three baselines.
@@ -845,21 +858,24 @@ def montecarlo(
     if json_:
         _emit(data)
         return
-    t = Table("method", "success", "95% CI", "moving-hand contacts (ep.)", "idle s",
-              "cycle s", "stuck", "toppled", "dropped",
+    t = Table("method", "success", "95% CI", "unsafe contacts (ep.)", "mid-air", "tugs",
+              "order", "min sep p5 m", "completed", "idle s", "cycle s", "stuck", "toppled",
               title=f"{data['task']}: {episodes} randomized episodes, seed {seed}, "
-                    f"{world} world")
+                    f"{world} world; success is strict (completed, no hazard)")
     for name in METHODS:
         m = data.get(name)
         if m is None:
             continue
         lo, hi = m["success_ci95"]
+        sep = m["min_separation_p05"]
         t.add_row(name, f"{m['successes']}/{episodes}", f"{100 * lo:.0f}-{100 * hi:.0f}%",
-                  f"{m['contacts_while_human_moving']} "
-                  f"({m['episodes_with_contact_while_moving']})",
-                  f"{m['mean_idle_s']:.1f}",
+                  f"{m['unsafe_contacts']} ({m['episodes_with_unsafe_contact']})",
+                  str(m["midair_releases"]), str(m["tugs"]), str(m["order_violations"]),
+                  "-" if sep is None else f"{sep:.3f}",
+                  f"{100 * m['completed_rate']:.0f}%",
+                  "-" if m["mean_idle_s"] is None else f"{m['mean_idle_s']:.1f}",
                   "-" if m["mean_cycle_s"] is None else f"{m['mean_cycle_s']:.1f}",
-                  str(m["stuck"]), str(m["toppled"]), str(m["dropped"]))
+                  str(m["stuck"]), str(m["toppled"]))
     out.print(t)
     kinds = list(data["interventions"])
     k = Table("method", *[f"{kd} ({data['interventions'][kd]})" for kd in kinds],

@@ -17,6 +17,7 @@ import numpy as np
 from .model import ENGAGE_HYSTERESIS, FAR_AWAY, CompiledRobot, CompiledSubtask, Ctx, TaskModel
 from .monitor import environmental_features, monitor_at
 from .presence import HumanJudge, HumanView, row_faults
+from .ssm import protective_separation
 from .task import TaskSpec
 from .trigger import RateEstimator, contribution_trigger
 from .types import (Decision, Mode, ModeSwitch, Observation, ObservationError, Phase,
@@ -25,7 +26,15 @@ from .types import (Decision, Mode, ModeSwitch, Observation, ObservationError, P
 _PHASES = (None, Phase.APPROACH, Phase.MANIPULATE, Phase.LEAVE)
 _INF = math.inf
 
-TRIGGERS = ("human-aware", "presence", "none")
+TRIGGERS = ("human-aware", "presence", "ssm", "none")
+
+
+# m: a robot stopped by ssm starts again once the separation exceeds S_p by this much (no chatter
+# at the boundary)
+SSM_HYSTERESIS = 0.05
+# m: the separation the ssm trigger measures is the hand point's distance to the robot's line
+# from base to TCP, less this for the arm's and the palm's radii (links 4-6 cm, palm 4.5 cm)
+SSM_BODY = 0.10
 
 
 @dataclass(frozen=True)
@@ -38,7 +47,11 @@ class EngineOptions:
         geometry 1(d_k^{i2}) says whether an interrupted subtask still has to happen.
     trigger: ``human-aware`` is Eq. (10), h = h_s ∨ h_e; ``presence`` stops every robot while
         any person is in the cell, moving or not (Fig. 14's "without", the usual safety-only
-        practice); ``none`` never stops for a person (Fig. 13's "without").
+        practice); ``ssm`` is ISO/TS 15066 speed and separation monitoring as a protective stop
+        (:mod:`reactask.core.ssm`): a robot stops while a tracked person is closer to it than the
+        protective separation distance at the robot's speed and the person's measured one (an
+        unknown person stops every robot), and starts again once the separation exceeds it by
+        :data:`SSM_HYSTERESIS`; ``none`` never stops for a person (Fig. 13's "without").
     cut_points: False resumes the interrupted phase where it was (no Ω_H, no cut-point): with
         ``trigger="presence"`` that is the industrial stop-on-human baseline.
     """
@@ -74,6 +87,7 @@ class RobotState:
     idle: bool = False  # between, and no subtask is active (Eq. 8 gives none)
     withdraw: bool = False
     grip: bool = False
+    ssm_stop: bool = False  # trigger "ssm": a person within the protective separation
     grasp: dict[int, tuple[tuple[float, ...], tuple[float, ...]]] = field(default_factory=dict)
     completed: set[int] = field(default_factory=set)  # manipulate phase ended since activation
     activated: dict[int, int] = field(default_factory=dict)  # subtask -> activation number
@@ -101,6 +115,15 @@ class EngineState:
     time: float = -_INF
     ticks: int = 0
     stalled_since: float | None = None  # every robot waiting on r̄, nobody in the cell (N16)
+
+
+def _point_segment(p: Sequence[float], a: Sequence[float], b: Sequence[float]) -> float:
+    """Distance from point ``p`` to segment ``a``-``b``."""
+    ab = (b[0] - a[0], b[1] - a[1], b[2] - a[2])
+    n = ab[0] * ab[0] + ab[1] * ab[1] + ab[2] * ab[2]
+    u = 0.0 if n == 0 else max(0.0, min(1.0, ((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]
+                                              + (p[2] - a[2]) * ab[2]) / n))
+    return math.dist(p, (a[0] + u * ab[0], a[1] + u * ab[1], a[2] + u * ab[2]))
 
 
 def _numbers(what: str, value: Any, n: int) -> list[float]:
@@ -303,6 +326,8 @@ class Engine:
             if v[1]:
                 moving = True
         self._views = views
+        if self.options.trigger == "ssm":
+            self._ssm_step(P, unknown)
         E = None
         if m.uses_contact:
             E = [None if (rs.between or rs.j != 2) else cr.subtasks[rs.i - 1].engage_key
@@ -378,8 +403,12 @@ class Engine:
         invalid = bool(bad) and self._invalid(k, cr, rs, bad)
         trig = self.options.trigger
         if trig != "human-aware":
-            # h = presence (every person, moving or still) or h = 0: no h_e either way.
-            moving = present if trig == "presence" else False
+            # h = presence (every person, moving or still), SSM's protective stop, or h = 0:
+            # no h_e either way.
+            moving = (present if trig == "presence"
+                      else rs.ssm_stop if trig == "ssm" else False)
+            if trig == "ssm" and moving:
+                why = "separation"
             present = False
         if rs.mode is Mode.AM:
             if moving or invalid:
@@ -415,6 +444,31 @@ class Engine:
         d = self._progress(k, cr, rs, ctx, t)
         rs.waiting = d.waiting
         return d
+
+    def _ssm_step(self, P: list, unknown: bool) -> None:
+        """Which robots SSM stops this tick (``trigger="ssm"``; EngineOptions)."""
+        m = self.model
+        sp = self.spec.safety
+        for k, r in enumerate(self.spec.robots):
+            rs = self.state.robots[k]
+            if unknown:
+                rs.ssm_stop = True
+                continue
+            tcp = P[k]
+            base = r.base if r.base is not None else tcp
+            need = -math.inf
+            sep = math.inf
+            for h, idx in enumerate(m.human_idx):
+                p = P[idx]
+                if p is FAR_AWAY:
+                    continue
+                v = self.state.humans[h].motion.speed
+                v_h = max(v, sp.human_speed_floor) if math.isfinite(v) else sp.hand_speed
+                d = _point_segment(p, base, tcp) - SSM_BODY
+                s_p = protective_separation(v_h, r.speed, sp)
+                if d - s_p < sep - need:
+                    sep, need = d, s_p
+            rs.ssm_stop = sep < need + (SSM_HYSTERESIS if rs.ssm_stop else 0.0)
 
     def _contributing(self, cr: CompiledRobot, rs: RobotState, ctx: Ctx, t: float) -> bool:
         """h_e of Eq. (10) for a robot that stands still: do d_k^{i2} or the φ_l of r̄_k^{i2}

@@ -83,6 +83,16 @@ def _positive(path: str, value: Any) -> float:
     return v
 
 
+def _number(path: str, value: Any) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError, OverflowError):
+        raise SpecError(path, f"expected a number, got {_short(value)}") from None
+    if isinstance(value, bool) or not math.isfinite(v):
+        raise SpecError(path, f"expected a finite number, got {_short(value)}")
+    return v
+
+
 def _in_range(path: str, value: float, lo: float, hi: float, lo_open: bool, unit: str,
               why: str) -> None:
     """Refuse a setting outside the range in which the fail-safe rules still hold."""
@@ -183,6 +193,54 @@ class TriggerParams:
             raise SpecError("trigger.speed_off", "must not exceed trigger.speed_on")
         if self.tau_fast >= self.tau_slow:
             raise SpecError("trigger.tau_fast", "must be smaller than trigger.tau_slow")
+
+
+# name -> (lo, hi, lo open, unit, what goes wrong outside): the parameters of the ISO/TS 15066
+# speed-and-separation limit (reactask.core.ssm) and of the hand-over exception.
+SAFETY_RANGES: dict[str, tuple[float, float, bool, str, str]] = {
+    "contact_speed": (0.0, 0.25, True, "m/s", "ISO/TS 15066 transient contact with a hand "
+                      "stays below its limits only at a walking pace of the gripper"),
+    "reaction_time": (0.01, 2.0, False, "s", "no cell senses, decides and commands faster"),
+    "stop_decel": (0.1, 20.0, False, "m/s^2", "no arm brakes harder"),
+    "intrusion": (0.0, 1.0, False, "m", "ISO 13855's intrusion distance is at most 0.85 m"),
+    "human_uncertainty": (0.0, 0.5, False, "m", "the tracker's position uncertainty Z_d"),
+    "robot_uncertainty": (0.0, 0.5, False, "m", "the robot's position uncertainty Z_r"),
+    "human_speed_floor": (0.0, 2.0, False, "m/s", "a measured speed below this counts as this"),
+    "body_speed": (1.6, 5.0, False, "m/s", "ISO 13855's walking speed is 1.6 m/s"),
+    "hand_speed": (1.6, 5.0, False, "m/s", "ISO 13855's hand speed is 2.0 m/s"),
+    "robot_mass": (0.1, 1000.0, False, "kg", "the moving mass of the arm, for the force "
+                   "estimate of ISO/TS 15066 Annex A"),
+}
+
+
+@dataclass(frozen=True)
+class SafetyParams:
+    """``safety:``: the parameters of ISO/TS 15066 speed and separation monitoring (SSM,
+    :mod:`reactask.core.ssm`) and of the one contact it allows, a hand-over.
+
+    The protective separation distance of the standard (its Eq. 1, constant speeds) is
+    S_p = v_h (T_r + T_s) + v_r T_r + S_s + C + Z_d + Z_r, with the robot braking at
+    ``stop_decel``: T_s = v_r / a, S_s = v_r^2 / 2a. v_h is the person's measured speed where
+    the person is tracked (never below ``human_speed_floor``), ``body_speed`` / ``hand_speed``
+    where not. Each value must lie in :data:`SAFETY_RANGES`.
+    """
+
+    contact_speed: float = 0.1  # m/s: the gripper may touch a hand that holds its object out
+    reaction_time: float = 0.1  # s: T_r, sensing to braking (the 100 Hz loop and a stop command)
+    stop_decel: float = 3.0  # m/s^2: the arm's braking (a UR5e stops from 1 m/s in ~0.3 s)
+    intrusion: float = 0.0  # m: C, how far a body part reaches past the tracked geometry
+    human_uncertainty: float = 0.02  # m: Z_d
+    robot_uncertainty: float = 0.01  # m: Z_r
+    human_speed_floor: float = 0.1  # m/s: a tracked person is never slower than this
+    body_speed: float = 1.6  # m/s: an untracked person (ISO 13855)
+    hand_speed: float = 2.0  # m/s: an untracked hand within reach (ISO 13855)
+    robot_mass: float = 15.0  # kg: moving mass of one arm with its gripper (UR5e-class)
+
+    def __post_init__(self) -> None:
+        for name, (lo, hi, lo_open, unit, why) in SAFETY_RANGES.items():
+            v = _number(f"safety.{name}", getattr(self, name))
+            _in_range(f"safety.{name}", v, lo, hi, lo_open, unit, why)
+            object.__setattr__(self, name, v)
 
 
 @dataclass(frozen=True)
@@ -291,6 +349,7 @@ class TaskSpec:
     humans: tuple[HumanSpec, ...] = (HumanSpec("H"),)
     tolerances: Tolerances = field(default_factory=Tolerances)
     trigger: TriggerParams = field(default_factory=TriggerParams)
+    safety: SafetyParams = field(default_factory=SafetyParams)
     reaction: CoefficientMatrix = field(default_factory=lambda: builtin_matrix(3))
     description: str = ""
     workspace: Mapping[str, Any] = field(default_factory=dict)

@@ -18,7 +18,7 @@ from ..core.engine import Engine, EngineOptions
 from ..core.reaction import builtin_matrix
 from ..core.task import SpecError
 from ..specs import find_scenario, find_task
-from .runner import run_episode
+from .runner import HAZARD_COUNTS, run_episode
 from .tables import make_world
 
 ABLATIONS_DIR = Path(__file__).resolve().parent.parent / "specs" / "ablations"
@@ -62,7 +62,7 @@ def run_side(setup: dict[str, Any], side: dict[str, Any], world: str,
     m = dict(r.metrics)
     return {
         "success": r.success,
-        "safe": m["contacts_while_human_moving"] == 0,
+        "safe": all(m[k] == 0 for k in HAZARD_COUNTS),
         **{k: v for k, v in m.items() if k != "success"},
         "scenario": sc.name,
         "options": dataclasses.asdict(options),
@@ -105,8 +105,9 @@ def format_ablations(data: dict[str, Any]) -> str:
             lines.append(
                 f"  {v:<16} {side['scenario']:<6} {side['matrix']:<7} {what or 'the method':<28}"
                 f" success={'yes' if side['success'] else 'NO':<3} "
-                f"contacts with a moving person={side['contacts_while_human_moving']} "
-                f"idle={idle:.1f} s"
+                f"completed={'yes' if side['completed'] else 'NO':<3} "
+                + " ".join(f"{k}={side[k]}" for k in HAZARD_COUNTS)
+                + f" idle={idle:.1f} s"
                 + (f" cycle={side['cycle_time']:.1f} s" if side["cycle_time"] else "")
                 + (" STUCK" if side["stuck"] else ""))
     return "\n".join(lines)

@@ -241,7 +241,7 @@ def run_bench(*, repeats: int = 5,
     for name in PAPER_TASKS:
         spec = find_task(name)
         observations, result = record_episode(spec)
-        if not result.success:
+        if not result.completed:
             raise RuntimeError(f"the {name} episode did not complete: {result.failure}")
         eng = _median_us(time_engine(spec, observations, repeats))
         tree = _median_us(time_pytrees(spec, observations, repeats))
@@ -309,14 +309,16 @@ def physics_cases(say: Callable[[str], None] = lambda msg: None) -> dict[str, An
         spec = find_task(sc.task)
         t0 = time.perf_counter()
         r = run_episode(spec, sc, world=MujocoWorld(spec, sc), max_time=120.0)
-        per[name] = {"success": r.success, "sim_s": round(r.sim_time, 2),
-                     "wall_s": round(time.perf_counter() - t0, 2)}
-        say(f"physics case {name}: {'ok' if r.success else 'FAILED'}, "
+        per[name] = {"success": r.success, "completed": r.completed,
+                     "sim_s": round(r.sim_time, 2), "wall_s": round(time.perf_counter() - t0, 2)}
+        say(f"physics case {name}: {'completed' if r.completed else 'NOT COMPLETED'}"
+            f"{'' if r.success or not r.completed else ' with hazards'}, "
             f"{per[name]['wall_s']:.1f} s wall for {r.sim_time:.1f} s")
     wall = time.perf_counter() - t_all
     return {"cases": len(per), "wall_s": round(wall, 1),
             "sim_s": round(sum(c["sim_s"] for c in per.values()), 1),
-            "all_success": all(c["success"] for c in per.values()), "per_case": per}
+            "all_success": all(c["success"] for c in per.values()),
+            "all_completed": all(c["completed"] for c in per.values()), "per_case": per}
 
 
 def _verdict(ok: bool) -> str:
@@ -357,11 +359,14 @@ def format_bench(result: dict[str, Any]) -> str:
             lines.append(f"{name:<18} {f:>11.1f} {_verdict(f >= TARGET_REALTIME):>5}")
     c = result.get("physics_cases")
     if c:
+        done = c.get("all_completed", c.get("all_success"))
         lines += ["", f"all {c['cases']} cases in MuJoCo, one core: {c['wall_s']:.1f} s wall for "
                       f"{c['sim_s']:.1f} s simulated, "
-                      f"{'all complete' if c['all_success'] else 'NOT all complete'} "
+                      f"{'all complete' if done else 'NOT all complete'} "
                       f"(≤{TARGET_CASES_S:.0f} s: "
-                      f"{_verdict(c['wall_s'] <= TARGET_CASES_S and c['all_success'])})"]
+                      f"{_verdict(c['wall_s'] <= TARGET_CASES_S and done)})"
+                      + ("" if c.get("all_success", done) else
+                         "; some with hazards (reactask run shows them)")]
     d = result.get("deploy")
     if d:
         lines += ["", f"Zenoh round trip, {d.get('task', '?')} on loopback, two processes, "

@@ -16,8 +16,19 @@ paper's interaction cases (Sec. V.B):
     pass_by    the person's hand passes through the cell without touching anything
 
 What is random: the kind (uniform over those the task allows), the robot, subtask and phase
-that trigger it, a delay of 0-1.5 s after the trigger, the object (where there is a choice),
-the points (free spots, hold-out points, paths) and the durations of holds.
+at which the person comes in, a delay of 0-1.5 s after it, the object (where there is a
+choice), the points (free spots, hold-out points, paths), the durations of holds, the person's
+reaction time (0.2-0.6 s), patience (6-15 s) and hand speed (minimum-jerk reaches peaking at
+0.5-2.0 m/s, up to ISO 13855's hand speed).
+
+The drawn people react to what a person could see, never to the engine's phase (issue 11): they
+come in at a time (when the drawn phase begins in the nominal run, plus the delay) or, for a
+take-over, when they see the robot carry the object; a person handing an object over lets go
+a reaction time after they see the gripper closed on it, and one whom nobody takes it from
+puts it at its target and leaves once their patience runs out. In the MuJoCo world the robots'
+timing differs from the kinematic nominal run, so a person coming in at a time may find the
+robot in another phase than the drawn one: the episode is then what it is (the metrics see it),
+not the kind it is labelled.
 
 Draws are checked against the task's nominal run (no person, kinematic world, which is the
 same for every method, and which every episode follows exactly until the person comes in):
@@ -43,6 +54,10 @@ from ..core.task import Pattern, TaskSpec
 KINDS = ("take_over", "hand_over", "move_away", "add", "hold", "pass_by")
 
 MAX_DELAY = 1.5  # s after the trigger before the person comes in
+REACTION = (0.2, 0.6)  # s: a person's reaction time to what they see
+PATIENCE = (6.0, 15.0)  # s a person holds an object out before putting it down
+# m/s: the peak of a reach's minimum-jerk profile, up to ISO 13855's hand speed (2.0 m/s)
+PEAK_SPEED = (0.5, 2.0)
 CHECK_WINDOW = 10  # ticks after the person enters over which a draw's conditions must hold
 SPOT_MARGIN = 0.03  # m of free table between a placed object and anything else
 PATH_CLEARANCE = 0.10  # m from a passing hand to any object or end effector
@@ -290,9 +305,14 @@ class _Draw:
         n = self.nom.enter_frame(trig, delay)
         return None if n is None else (trig, delay, n)
 
-    @staticmethod
-    def when(trig: tuple[str, int, str]) -> dict:
-        return {"agent": trig[0], "subtask": trig[1], "phase": trig[2]}
+    def when(self, trig: tuple[str, int, str], delay: float) -> dict:
+        """The person comes in at a time: ``delay`` after ``trig`` began in the nominal run
+        (where every episode is until the person comes in), not on the engine's phase."""
+        return {"time": round(self.nom.frames[self.nom.first[trig]].t + delay, 2)}
+
+    def reaction(self) -> float:
+        """A person's reaction time to what they see, s."""
+        return round(self.u(*REACTION), 2)
 
     def completed(self, f: Frame, robot: str, i: int) -> bool:
         """Subtask i of ``robot`` has been manipulated in the nominal run by frame ``f``."""
@@ -319,9 +339,10 @@ class _Draw:
             "description": f"takes {obj} from {r} while it carries it (S{i}, {delay:g} s in), "
                            f"holds it {w:g} s, puts it at {r}.{i}.target and leaves",
             "steps": [
-                {"when": self.when(got[0]),
-                 "actions": [{"wait": delay}, "enter", {"move": obj}, {"grasp": obj},
-                             {"wait": w}]},
+                # In as soon as they see the robot carry it (and have reacted, and decided).
+                {"when": {"sees": {"carrying": obj}, "reaction": (rt := self.reaction())},
+                 "actions": [{"wait": round(max(0.0, delay - rt), 2)}, "enter", {"move": obj},
+                             {"grasp": obj}, {"wait": w}]},
                 {"actions": [{"move": f"{r}.{i}.target"}, "release", {"wait": w2}, "exit"]},
             ]}
 
@@ -370,11 +391,15 @@ class _Draw:
             "description": f"hands {obj} over to {r} as it approaches it (S{i}, {delay:g} s "
                            f"in): holds it out at {_pt(p)} until {r} has it, then leaves",
             "steps": [
-                {"when": self.when(got[0]),
-                 "actions": [{"wait": delay}, "enter", {"move": obj}, {"grasp": obj},
+                {"when": self.when(got[0], delay),
+                 "actions": ["enter", {"move": obj}, {"grasp": obj},
                              {"move": _pt(p)}]},
-                {"when": {"agent": r, "subtask": i, "phase": "manipulate"},
-                 "actions": ["release", "exit"]},
+                # Let go once they see the gripper closed on it, after their reaction time; if
+                # nobody comes for it, put it where it goes and leave.
+                {"when": {"sees": {"gripper_on": obj}, "reaction": self.reaction()},
+                 "actions": ["release", "exit"],
+                 "patience": round(self.u(*PATIENCE), 1),
+                 "otherwise": [{"move": f"{r}.{i}.target"}, "release", "exit"]},
             ]}
 
     def placed(self, f: Frame, obj: str) -> bool:
@@ -457,8 +482,8 @@ class _Draw:
             "description": f"moves {obj}, in place, to {_pt(spot)} while {trig[0]} is in S{trig[1]}"
                            f" {trig[2]} ({delay:g} s in), and leaves",
             "steps": [
-                {"when": self.when(trig),
-                 "actions": [{"wait": delay}, "enter", {"move": obj}, {"grasp": obj},
+                {"when": self.when(trig, delay),
+                 "actions": ["enter", {"move": obj}, {"grasp": obj},
                              {"move": _pt((p[0], p[1], p[2] + lift))},
                              {"move": _pt((spot[0], spot[1], spot[2] + lift))},
                              {"move": _pt(spot)}, "release", "exit"]},
@@ -475,7 +500,7 @@ class _Draw:
         trig, delay, n = got
         objs = dict(self.nom.window(n)[-1].objects)
         count = int(self.rng.integers(1, len(optional) + 1))
-        acts: list[Any] = [{"wait": delay}, "enter"]
+        acts: list[Any] = ["enter"]
         extra: list[tuple[Vec, Vec]] = []
         names = []
         for obj in optional[:count]:
@@ -492,7 +517,7 @@ class _Draw:
         return {
             "description": f"adds {', '.join(names)} while {trig[0]} is in S{trig[1]} {trig[2]} "
                            f"({delay:g} s in), and leaves",
-            "steps": [{"when": self.when(trig), "actions": acts}]}
+            "steps": [{"when": self.when(trig, delay), "actions": acts}]}
 
     # hold: a placed object while the robot leaves it, or in a robot's place where it is to
     # fix or hold it
@@ -526,8 +551,8 @@ class _Draw:
         return {
             "description": f"{how}, {delay:g} s in, for {w:g} s, and leaves",
             "steps": [
-                {"when": self.when(got[0]),
-                 "actions": [{"wait": delay}, "enter", {"move": where}, {"wait": w}, "exit"]},
+                {"when": self.when(got[0], delay),
+                 "actions": ["enter", {"move": where}, {"wait": w}, "exit"]},
             ]}
 
     # pass_by: through the cell, touching nothing
@@ -558,8 +583,8 @@ class _Draw:
             "description": f"passes through the cell via {[_pt(p) for p in pts]} while "
                            f"{trig[0]} is in S{trig[1]} {trig[2]} ({delay:g} s in)",
             "steps": [
-                {"when": self.when(trig),
-                 "actions": [{"wait": delay}, "enter", *[{"move": _pt(p)} for p in pts],
+                {"when": self.when(trig, delay),
+                 "actions": ["enter", *[{"move": _pt(p)} for p in pts],
                              "exit"]},
             ]}
 
@@ -590,7 +615,8 @@ def draw_intervention(spec: TaskSpec, rng: np.random.Generator,
             got = getattr(d, k)()
             if got is not None:
                 sc = {"name": f"mc-{k}", "task": spec.name, "human": spec.humans[0].name,
-                      "description": got["description"], "steps": got["steps"]}
+                      "description": got["description"], "steps": got["steps"],
+                      "motion": "minimum_jerk", "speed": round(d.u(*PEAK_SPEED), 2)}
                 return k, sc
         tried.append(k)
         left = [x for x in left if x != k]

@@ -5,6 +5,10 @@
                       cell and resumes the interrupted motion when they leave
     no_collaboration  the method without the collaboration vectors r̄ in the progress tracking
     omega1            the method with Ω_H^1 (Eq. 14) instead of the spec's matrix
+    ssm               ISO/TS 15066 speed and separation monitoring as a protective stop: a
+                      robot stops while a person is closer than the standard's protective
+                      separation distance (spec ``safety:``) and resumes the interrupted
+                      motion; no cut-points
     no_trigger        never stops for a person (Fig. 13's "without"): what a cell without the
                       method's mode trigger does; not a safe configuration, a reference
 
@@ -27,11 +31,12 @@ METHODS: dict[str, tuple[EngineOptions, CoefficientMatrix | None]] = {
     "stop_on_human": (EngineOptions(trigger="presence", cut_points=False), None),
     "no_collaboration": (EngineOptions(collaboration=False), None),
     "omega1": (EngineOptions(), builtin_matrix(1)),
+    "ssm": (EngineOptions(trigger="ssm", cut_points=False), None),
     "no_trigger": (EngineOptions(trigger="none"), None),
 }
 
 # What a Monte-Carlo compares when not told otherwise (the README's tables).
-DEFAULT_METHODS = ("method", "stop_on_human", "no_collaboration", "omega1")
+DEFAULT_METHODS = ("method", "stop_on_human", "ssm", "no_collaboration", "omega1", "no_trigger")
 
 
 class MethodError(ValueError):

@@ -78,8 +78,10 @@ def run_one(task: str, episode: int, seed: int, world: str = "kinematic",
             w = MujocoWorld(s, sc, seed=world_seed)
         r = run_episode(s, sc, world=w, engine=engine_for(spec, name), max_time=max_time,
                         seed=world_seed)
-        out["methods"][name] = {"success": bool(r.success), "failure": r.failure,
-                                "metrics": r.metrics}
+        out["methods"][name] = {"success": bool(r.success), "completed": bool(r.completed),
+                                "failure": r.failure, "metrics": r.metrics,
+                                "hazards": [h for h in r.hazards
+                                            if h["unsafe"] and h["kind"] != "ssm"]}
     return out
 
 
@@ -87,37 +89,72 @@ def _run_job(args: tuple) -> dict:
     return run_one(*args)
 
 
+def mean_ci(values: Sequence[float], z: float = Z95) -> tuple[float | None, list | None]:
+    """Mean and its normal-approximation 95 % interval (None without values; the interval is
+    the mean itself for one value)."""
+    n = len(values)
+    if n == 0:
+        return None, None
+    m = sum(values) / n
+    if n == 1:
+        return round(m, 3), [round(m, 3), round(m, 3)]
+    sd = math.sqrt(sum((v - m) ** 2 for v in values) / (n - 1))
+    half = z * sd / math.sqrt(n)
+    return round(m, 3), [round(m - half, 3), round(m + half, 3)]
+
+
+def _quantile(values: Sequence[float], q: float) -> float | None:
+    return round(float(np.quantile(np.asarray(values, dtype=float), q)), 4) if values else None
+
+
 def summarize(records: list[dict], methods: Sequence[str]) -> dict[str, dict]:
-    """Per method, the aggregate of the episodes (in episode order)."""
+    """Per method, the aggregate of the episodes (in episode order); see :func:`montecarlo`."""
     out = {}
     kinds = sorted({r["kind"] for r in records})
     n = len(records)
     for name in methods:
         res = [r["methods"][name] for r in records]
         k = sum(1 for x in res if x["success"])
-        lo, hi = wilson(k, n)
-        moving = [x["metrics"]["contacts_while_human_moving"] for x in res]
-        idle = [sum(x["metrics"]["idle_time"].values()) for x in res]
-        cycle = [x["metrics"]["cycle_time"] for x in res if x["success"]]
-        idle_ok = [v for v, x in zip(idle, res) if x["success"]]
-        by_kind = {}
+        kc = sum(1 for x in res if x["completed"])
+        mets = [x["metrics"] for x in res]
+        idle = [sum(m["idle_time"].values()) for m in mets]
+        cycle = [m["cycle_time"] for m in mets if m["cycle_time"] is not None]
+        seps = [m["min_separation"] for m in mets if m["min_separation"] is not None]
+        by_kind, by_kind_completed = {}, {}
         for kind in kinds:
-            ks = [r["methods"][name]["success"] for r in records if r["kind"] == kind]
-            by_kind[kind] = round(sum(ks) / len(ks), 4)
+            rs = [r["methods"][name] for r in records if r["kind"] == kind]
+            by_kind[kind] = round(sum(x["success"] for x in rs) / len(rs), 4)
+            by_kind_completed[kind] = round(sum(x["completed"] for x in rs) / len(rs), 4)
+        idle_mean, idle_ci = mean_ci(idle)
+        cycle_mean, cycle_ci = mean_ci(cycle)
+
+        def total(key: str) -> int:
+            return int(sum(m[key] for m in mets))
+
         out[name] = {
             "success_rate": round(k / n, 4) if n else 0.0,
-            "success_ci95": [round(lo, 4), round(hi, 4)],
+            "success_ci95": [round(v, 4) for v in wilson(k, n)],
             "successes": k,
-            "contacts_while_human_moving": int(sum(moving)),
-            "episodes_with_contact_while_moving": sum(1 for v in moving if v > 0),
-            "contacts": int(sum(x["metrics"]["human_robot_contacts"] for x in res)),
-            "mean_idle_s": round(sum(idle) / n, 3) if n else None,
-            "mean_idle_success_s": round(sum(idle_ok) / len(idle_ok), 3) if idle_ok else None,
-            "mean_cycle_s": round(sum(cycle) / len(cycle), 3) if cycle else None,
-            "stuck": sum(1 for x in res if x["metrics"]["stuck"]),
-            "toppled": sum(1 for x in res if x["metrics"]["toppled_objects"]),
-            "dropped": sum(1 for x in res if x["metrics"]["dropped_objects"]),
+            "completed_rate": round(kc / n, 4) if n else 0.0,
+            "completed_ci95": [round(v, 4) for v in wilson(kc, n)],
+            "unsafe_contacts": total("unsafe_contacts"),
+            "episodes_with_unsafe_contact": sum(1 for m in mets if m["unsafe_contacts"]),
+            "midair_releases": total("midair_releases"),
+            "tugs": total("tugs"),
+            "order_violations": total("order_violations"),
+            "contacts": total("human_robot_contacts"),
+            "min_separation_p05": _quantile(seps, 0.05),
+            "ssm_violation_s": round(sum(m["ssm_violation_time"] for m in mets) / n, 3)
+            if n else None,
+            "mean_idle_s": idle_mean,
+            "mean_idle_ci95": idle_ci,
+            "mean_cycle_s": cycle_mean,
+            "mean_cycle_ci95": cycle_ci,
+            "stuck": sum(1 for m in mets if m["stuck"]),
+            "toppled": sum(1 for m in mets if m["toppled_objects"]),
+            "dropped": sum(1 for m in mets if m["dropped_objects"]),
             "by_kind": by_kind,
+            "by_kind_completed": by_kind_completed,
         }
     return out
 
@@ -127,15 +164,20 @@ def montecarlo(task: str, episodes: int, seed: int, world: str = "kinematic",
                methods: Sequence[str] | None = None, max_time: float = 120.0) -> dict:
     """Run ``episodes`` randomized interventions on ``task`` with each method.
 
-    Returns, at the top level, one entry per method (success_rate, success_ci95 (Wilson),
-    successes, contacts_while_human_moving (total), episodes_with_contact_while_moving,
-    contacts (every hand-robot contact, total), mean_idle_s (the robots' summed idle time, mean
-    over episodes; a stuck episode idles until ``max_time``), mean_idle_success_s (the same over
-    the method's successful episodes), mean_cycle_s (successful episodes; None if none),
-    stuck / toppled / dropped (episodes in which it happened), by_kind (success rate per
-    intervention kind)), and "task", "episodes", "seed", "world", "interventions" (kind ->
-    count) and "failures" (each episode of "method" that did not complete or touched a moving
-    hand: episode, kind, scenario, failure, completed, metrics). ``progress(done, total)`` is called as episodes finish.
+    Returns, at the top level, one entry per method: success_rate (strict: completed with no
+    unsafe contact, release in mid-air, tug or order violation; reactask.eval.hazards) with
+    success_ci95 (Wilson) and successes; completed_rate and completed_ci95; the totals
+    unsafe_contacts (and episodes_with_unsafe_contact), midair_releases, tugs,
+    order_violations, contacts (every robot-person contact, hand-overs included);
+    min_separation_p05 (the 5th percentile over episodes of the smallest robot-person distance
+    while a robot moved, m); ssm_violation_s (mean seconds faster than ISO/TS 15066 SSM
+    allows); mean_idle_s (the robots' summed idle time, mean over episodes; a stuck episode
+    idles until ``max_time``) and mean_cycle_s (completed episodes; None if none), each with a
+    95 % interval; stuck / toppled / dropped (episodes in which it happened); by_kind and
+    by_kind_completed (rates per intervention kind). Also "task", "episodes", "seed",
+    "world", "interventions" (kind -> count) and "failures" (each episode of "method" that was
+    not a strict success: episode, kind, scenario, failure, completed, metrics, hazards).
+    ``progress(done, total)`` is called as episodes finish.
     """
     methods = tuple(methods) if methods is not None else DEFAULT_METHODS
     for m in methods:
@@ -178,21 +220,10 @@ def montecarlo(task: str, episodes: int, seed: int, world: str = "kinematic",
     for r in records:
         counts[r["kind"]] = counts.get(r["kind"], 0) + 1
     result["interventions"] = dict(sorted(counts.items()))
-    # What defeats the method: an episode it did not complete, or one in which it touched a
-    # moving hand (issue 4 asks for both: complete, and no such contact).
-    failures = []
-    for r in records:
-        m = r["methods"].get("method")
-        if m is None:
-            continue
-        hits = m["metrics"]["contacts_while_human_moving"]
-        if m["success"] and not hits:
-            continue
-        why = m["failure"] if not m["success"] else ""
-        if hits:
-            why = (why + "; " if why else "") + f"{hits} contact(s) with a moving hand"
-        failures.append({"episode": r["episode"], "kind": r["kind"], "scenario": r["scenario"],
-                         "failure": why, "completed": bool(m["success"]),
-                         "metrics": m["metrics"]})
-    result["failures"] = failures
+    # What defeats the method: every episode that is not a strict success.
+    result["failures"] = [
+        {"episode": r["episode"], "kind": r["kind"], "scenario": r["scenario"],
+         "failure": m["failure"], "completed": m["completed"], "metrics": m["metrics"],
+         "hazards": m["hazards"]}
+        for r in records if (m := r["methods"].get("method")) is not None and not m["success"]]
     return result

@@ -11,6 +11,7 @@ from ..core.task import TaskSpec
 from ..core.types import Decision, Mode, ModeSwitch
 from ..specs.scenario import Scenario
 from ..worlds.kinematic import KinematicWorld
+from .hazards import HazardMonitor
 
 
 @dataclass
@@ -29,6 +30,10 @@ class Segment:
 
 @dataclass
 class RunResult:
+    """One episode. ``completed``: every object at its final target, no robot busy, the script
+    ended. ``success`` (strict): completed, and no unsafe contact, mid-air release, tug or order
+    violation (:mod:`.hazards`); ``hazards`` lists every event with its time and reason."""
+
     task: str
     scenario: str | None
     success: bool
@@ -39,18 +44,22 @@ class RunResult:
     final_objects: dict[str, Any] = field(default_factory=dict)
     failure: str = ""
     metrics: dict[str, Any] = field(default_factory=dict)
+    completed: bool = False
+    hazards: list[dict[str, Any]] = field(default_factory=list)
 
     def to_json(self) -> dict[str, Any]:
         return {
             "task": self.task,
             "scenario": self.scenario,
             "success": self.success,
+            "completed": self.completed,
             "sim_time": round(self.sim_time, 4),
             "timeline": [s.as_dict() for s in self.timeline],
             "mode_switches": [switch_json(s) for s in self.mode_switches],
             "ticks": self.ticks,
             "failure": self.failure,
             "metrics": self.metrics,
+            "hazards": self.hazards,
         }
 
     def segments(self, agent: str) -> list[Segment]:
@@ -122,40 +131,14 @@ def objects_at_targets(spec: TaskSpec, objects: dict[str, Any]) -> list[str]:
 STUCK_AFTER = 20.0  # s without any robot changing phase or mode, while not done
 
 
-class ContactCounter:
-    """Episodes of a hand touching a robot, and those that began with both moving: a moving
-    robot touching a moving hand. (A hand-over that ends with both moving apart began with the
-    hand still: it is a contact, not a hit.)"""
-
-    def __init__(self, moving_speed: float) -> None:
-        self.moving_speed = moving_speed
-        self.open: dict[tuple[str, str], bool] = {}  # pair -> moved during the episode
-        self.episodes = 0
-        self.while_moving = 0
-
-    def add(self, contacts: list[tuple[str, str, float]], robot_moving: dict[str, bool]
-            ) -> None:
-        now = {}
-        for human, robot, speed in contacts:
-            key = (human, robot)
-            if key in self.open:
-                now[key] = self.open[key]
-            else:
-                self.episodes += 1
-                now[key] = speed > self.moving_speed and robot_moving.get(robot, True)
-        for key, moved in self.open.items():
-            if key not in now and moved:
-                self.while_moving += 1
-        self.open = now
-
-    def close(self) -> None:
-        self.while_moving += sum(1 for moved in self.open.values() if moved)
-        self.open = {}
+# What makes a completed run unsuccessful (strict success), in the order a failure names them.
+HAZARD_COUNTS = ("unsafe_contacts", "midair_releases", "tugs", "order_violations")
 
 
-def episode_metrics(spec: TaskSpec, result: "RunResult", contacts: ContactCounter,
+def episode_metrics(spec: TaskSpec, result: "RunResult", hazards: HazardMonitor | None,
                     toppled: list[str]) -> dict[str, Any]:
-    """The outcome of a run as measured (issue 3): success, contacts, drops, time, idling."""
+    """The outcome of a run as measured on the world's ground truth (:mod:`.hazards`):
+    strict success, completion, every hazard count, drops, time and idling."""
     idle = {r.name: 0.0 for r in spec.robots}
     last_change = 0.0
     for s in result.timeline:
@@ -164,15 +147,20 @@ def episode_metrics(spec: TaskSpec, result: "RunResult", contacts: ContactCounte
         last_change = max(last_change, s.start)
     dropped = [name for name, p in result.final_objects.items()
                if p is not None and p[2] < -0.02]  # below the table top: fell off
+    h = hazards.metrics() if hazards is not None else {}
     return {
         "success": result.success,
-        "cycle_time": round(result.sim_time, 3) if result.success else None,
-        "idle_time": {k: round(v, 3) for k, v in idle.items()},
-        "human_robot_contacts": contacts.episodes,
-        "contacts_while_human_moving": contacts.while_moving,
+        "completed": result.completed,
+        **{k: h.get(k, 0) for k in HAZARD_COUNTS},
+        "human_robot_contacts": h.get("human_robot_contacts", 0),
+        "min_separation": h.get("min_separation"),
+        "ssm_violation_time": h.get("ssm_violation_time", 0.0),
+        "peak_contact_force": h.get("peak_contact_force", {}),
         "dropped_objects": len(dropped),
         "toppled_objects": len(toppled),
-        "stuck": (not result.success) and result.sim_time - last_change >= STUCK_AFTER,
+        "stuck": (not result.completed) and result.sim_time - last_change >= STUCK_AFTER,
+        "cycle_time": round(result.sim_time, 3) if result.completed else None,
+        "idle_time": {k: round(v, 3) for k, v in idle.items()},
     }
 
 
@@ -191,8 +179,7 @@ def run_episode(spec: TaskSpec, scenario: Scenario | None = None, *, dt: float =
     world = world or KinematicWorld(spec, scenario, dt=dt, seed=seed, hand_noise=hand_noise)
     rec = TimelineRecorder()
     switches: list[ModeSwitch] = []
-    counter = ContactCounter(spec.trigger.speed_on)
-    watch_contacts = hasattr(world, "contacts")
+    hazards = HazardMonitor(spec, world.dt) if hasattr(world, "truth") else None
     t = 0.0
     ticks = 0
     done_since: float | None = None
@@ -201,6 +188,7 @@ def run_episode(spec: TaskSpec, scenario: Scenario | None = None, *, dt: float =
     for n in range(n_steps):
         obs = world.observe()
         t = obs.time
+        truth = world.truth() if hazards is not None else None
         tick = engine.step(obs)
         ticks += 1
         rec.add(t, tick.decisions)
@@ -209,9 +197,8 @@ def run_episode(spec: TaskSpec, scenario: Scenario | None = None, *, dt: float =
             on_tick(t, tick)
         if on_step is not None:
             on_step(obs, tick, engine)
-        if watch_contacts:
-            counter.add(world.contacts(), {d.agent: d.mode is Mode.AM and not d.waiting
-                                           and d.phase is not None for d in tick.decisions})
+        if hazards is not None:
+            hazards.add(truth, tick.decisions, obs)
         all_done = all(d.reason == "done" and d.mode is Mode.AM for d in tick.decisions)
         if all_done and world.script_done and not objects_at_targets(spec,
                                                                      world.object_positions()):
@@ -232,11 +219,21 @@ def run_episode(spec: TaskSpec, scenario: Scenario | None = None, *, dt: float =
                    + (f"objects off target {off}; " if off else "")
                    + (f"robots still busy {busy}; " if busy else "")
                    + ("" if world.script_done else "the scripted person has not finished"))
+    completed = success
+    if hazards is not None:
+        hazards.finish(t)
+        counts = hazards.metrics()
+        bad = [f"{counts[k]} {k.replace('_', ' ')}" for k in HAZARD_COUNTS if counts[k]]
+        if bad:
+            success = False
+            failure = ("completed, but " if completed else failure.rstrip("; ") + "; ") + \
+                ", ".join(bad)
     result = RunResult(task=spec.name, scenario=scenario.name if scenario else None,
                        success=success, sim_time=t, timeline=rec.finish(t),
                        mode_switches=switches, ticks=ticks,
-                       final_objects=world.object_positions(), failure=failure.rstrip("; "))
-    counter.close()
+                       final_objects=world.object_positions(), failure=failure.rstrip("; "),
+                       completed=completed,
+                       hazards=hazards.hazards_json() if hazards is not None else [])
     toppled = world.toppled() if hasattr(world, "toppled") else []
-    result.metrics = episode_metrics(spec, result, counter, toppled)
+    result.metrics = episode_metrics(spec, result, hazards, toppled)
     return result

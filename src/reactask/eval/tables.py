@@ -65,7 +65,9 @@ def paper_tables(world: str = "kinematic", *, cases: Sequence[str] | None = None
 
     Returns ``{"world": ..., "rows": [{"case", "table", "scenario", "agent", "subtask", "time",
     "features", "omega_h", "phases", "paper": {"features", "phases", "printed_phases"},
-    "matches_paper"}]}`` in the paper's row order. ``phases`` is [j1, j2, j3], the cut-point of
+    "matches_paper", "same_cut", "nth", "other_switches"}]}`` in the paper's row order. A row is
+    the first cut-point of its robot (on its subtask) unless its scenario says which other
+    (``rows: {nth}``, where the paper names a later event); ``other_switches`` lists the rest. ``phases`` is [j1, j2, j3], the cut-point of
     each matrix for the observed features; ``paper.phases`` are those Eq. (14) and the corrected
     Eq. (15)-(16) give for the printed features, ``paper.printed_phases`` the printed ones
     (docs/paper-notes.md N8).
@@ -90,6 +92,12 @@ def paper_tables(world: str = "kinematic", *, cases: Sequence[str] | None = None
             r = run_episode(spec, sc, world=make_world(world, spec, sc), max_time=max_time)
             runs[name] = cut_switches(r)
         sw = pick(runs[name], ref)
+        # Every other cut-point of the same robot (on the same subtask): a row is one switch,
+        # and the reader sees the ones it is not (issue 11: no switch skipped unseen).
+        others = [{"time": round(o.time, 3), "features": list(o.features),
+                   "cut_phase": o.cut_phase}
+                  for o in runs[name] if o is not sw and o.agent == ref.agent
+                  and (ref.subtask is None or o.cut_subtask == ref.subtask)]
         features = list(sw.features) if sw is not None else None
         omega, phases = row_from_features(features)
         want = [paper.expected[k][1] for k in (1, 2, 3)]
@@ -103,6 +111,7 @@ def paper_tables(world: str = "kinematic", *, cases: Sequence[str] | None = None
             "matches_paper": features == list(paper.features) and phases == want,
             # the robot does what the paper's robot did (Ω_H^3's cut), if not for the same f
             "same_cut": phases is not None and phases[2] == want[2],
+            "nth": ref.nth, "other_switches": others,
         })
     return {"world": world, "rows": out}
 
@@ -135,8 +144,11 @@ def format_tables(data: dict[str, Any]) -> str:
             pf = " ".join(str(x) for x in r["paper"]["features"])
             pj = ",".join(str(x) for x in r["paper"]["phases"])
             mark = "yes" if r["matches_paper"] else "cut" if r["same_cut"] else "NO"
+            other = "; ".join(f"{_vec(o['features'])}/{o['cut_phase']} at {o['time']:g} s"
+                              for o in r.get("other_switches") or [])
             lines.append(f"  {r['case']:<12} {f:<11} {cols[0]:<11} {cols[1]:<11} {cols[2]:<11} "
-                         f"{pf:<11} {pj:<9} {mark}")
+                         f"{pf:<11} {pj:<9} {mark}"
+                         + (f"   (also: {other})" if other else ""))
         lines.append("")
     n = len(data["rows"])
     same = sum(r["matches_paper"] for r in data["rows"])

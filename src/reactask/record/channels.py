@@ -23,15 +23,16 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 from ..core.engine import Engine
 from ..core.task import TaskSpec
 from ..core.types import Observation, Tick
 from ..deploy.schema import (DECISION_SCHEMA, MODES_SCHEMA, MONITOR_SCHEMA,
                              OBSERVATION_SCHEMA)
-from .messages import (FEATURES_SCHEMA, SCHEMAS, SPEC_SCHEMA, TOPIC_DECISION, TOPIC_FEATURES,
-                       TOPIC_MODES, TOPIC_MONITOR, TOPIC_OBSERVATION, TOPIC_SCENE, TOPIC_SPEC,
+from .messages import (FEATURES_SCHEMA, HAZARD_SCHEMA, SCHEMAS, SPEC_SCHEMA, TOPIC_DECISION,
+                       TOPIC_FEATURES, TOPIC_HAZARDS, TOPIC_MODES, TOPIC_MONITOR,
+                       TOPIC_OBSERVATION, TOPIC_SCENE, TOPIC_SPEC,
                        decision_bytes, encode, features_message, log_time, modes_message,
                        monitor_message, observation_bytes, spec_message)
 
@@ -66,6 +67,7 @@ class _Channels:
         self.monitor = self._json(TOPIC_MONITOR, MONITOR_SCHEMA)
         self.features = self._json(TOPIC_FEATURES, FEATURES_SCHEMA)
         self.scene = SceneUpdateChannel(TOPIC_SCENE, context=context)
+        self.hazards: Any = None  # created when the first hazard is written
         self._scene_builder: Any = None
         self.ticks = 0
         self.spec_pending = True  # write the spec message at the next tick
@@ -104,6 +106,14 @@ class _Channels:
         self.scene.log(self._scene_builder.update(obs, tick.decisions), log_time=lt)
         self.ticks += 1
         return lt
+
+    def write_hazards(self, hazards: Sequence[Mapping[str, Any]]) -> int:
+        if self.hazards is None:
+            self.hazards = self._json(TOPIC_HAZARDS, HAZARD_SCHEMA)
+        for h in hazards:
+            self.hazards.log(encode({"schema": HAZARD_SCHEMA, **h}),
+                             log_time=log_time(float(h.get("time") or 0.0)))
+        return len(hazards)
 
     def close(self, time: float | None = None) -> None:
         if self.spec_pending and self.ticks == 0:
@@ -183,6 +193,14 @@ class Recording:
         self._last_time = obs.time
         if self._server is not None:
             self._server.broadcast_time(lt)
+
+    def hazards(self, hazards: Sequence[Mapping[str, Any]]) -> int:
+        """Write a run's hazards (``RunResult.hazards``: :mod:`reactask.eval.hazards`) to
+        ``/reactask/hazards``, each at its start time; call once the run has ended (an event's
+        end and verdict are known only then). Returns how many were written."""
+        if self._closed:
+            raise RuntimeError("this recording is closed")
+        return self._channels.write_hazards(hazards)
 
     def close(self) -> None:
         """Finish the MCAP file and stop the server (idempotent)."""

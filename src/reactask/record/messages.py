@@ -22,6 +22,7 @@ from .specdata import matrix_to_data, options_to_data, spec_to_data
 
 SPEC_SCHEMA = "reactask.spec/1"
 FEATURES_SCHEMA = "reactask.features/1"
+HAZARD_SCHEMA = "reactask.hazard/1"
 LOG_FORMAT = "reactask.log/1"
 
 TOPIC_SPEC = "/reactask/spec"
@@ -31,6 +32,7 @@ TOPIC_MODES = "/reactask/modes"
 TOPIC_MONITOR = "/reactask/monitor"
 TOPIC_FEATURES = "/reactask/features"
 TOPIC_SCENE = "/reactask/scene"
+TOPIC_HAZARDS = "/reactask/hazards"  # one message per event of reactask.eval.hazards
 
 
 def _dumps(msg: Any) -> bytes:
@@ -200,6 +202,15 @@ SCHEMAS: dict[str, dict[str, Any]] = {
             "subtask": _INT_OR_NULL, "l1": _NUM_OR_NULL, "l2": _NUM_OR_NULL,
             "l3": _NUM_OR_NULL, "h": _NUM_OR_NULL})),
     }, ["schema", "time", "robots"], "reactask features λ1..λ3 (and h) per robot, metres"),
+    HAZARD_SCHEMA: _obj({
+        "schema": {"const": HAZARD_SCHEMA}, "kind": {"enum": [
+            "contact", "midair_release", "tug", "order_violation", "ssm"]},
+        "time": _NUM, "end": _NUM_OR_NULL, "unsafe": {"type": "boolean"},
+        "reason": {"type": "string"}, "robot": _STR_OR_NULL, "human": _STR_OR_NULL,
+        "robot_part": _STR_OR_NULL, "human_part": _STR_OR_NULL, "object": _STR_OR_NULL,
+    }, ["schema", "kind", "time", "unsafe", "reason"],
+        "a hazard the evaluation measured on the world's ground truth, at its start time "
+        "(written when the run ends)", extra=True),
     SPEC_SCHEMA: _obj({
         "schema": {"const": SPEC_SCHEMA}, "format": {"type": "string"}, "time": _NUM,
         "task": {"type": "string"}, "description": {"type": "string"},

@@ -17,7 +17,8 @@ import yaml
 from ..core.reaction import MatrixError, CoefficientMatrix, builtin_matrix
 from ..core.task import _vec
 from ..core.task import (CollabTerm, HumanSpec, ObjectSpec, RobotSpec, SpecError,
-                         SubtaskSpec, TaskSpec, Tolerances, TriggerParams)
+                         SafetyParams, SubtaskSpec, TaskSpec, Tolerances,
+                         TriggerParams)
 
 
 MAX_BYTES = 256 << 10
@@ -200,7 +201,8 @@ def _sub(fn: Callable[[], Any], path: str) -> Any:
     try:
         return fn()
     except SpecError as e:
-        if e.path.startswith(("robots.", "objects.", "tolerances.", "trigger.")) or not path:
+        if e.path.startswith(("robots.", "objects.", "tolerances.", "trigger.", "safety.")
+                             ) or not path:
             raise
         raise SpecError(_join(path, e.path) if e.path else path, e.message) from None
 
@@ -323,7 +325,7 @@ def _humans(v: Any, path: str) -> tuple[HumanSpec, ...]:
 
 
 _TOP = {"name", "description", "robots", "humans", "objects", "tolerances", "trigger",
-        "reaction", "workspace"}
+        "safety", "reaction", "workspace"}
 
 
 def task_from_data(data: Any, *, source: str | None = None) -> TaskSpec:
@@ -336,6 +338,7 @@ def task_from_data(data: Any, *, source: str | None = None) -> TaskSpec:
     tol = _fields(d.get("tolerances") or {}, "tolerances", {"engage", "target", "home",
                                                             "contact"})
     trig = _fields(d.get("trigger") or {}, "trigger", set(TriggerParams.__dataclass_fields__))
+    safety = _fields(d.get("safety") or {}, "safety", set(SafetyParams.__dataclass_fields__))
     workspace = d.get("workspace") or {}
     if not isinstance(workspace, dict):
         raise SpecError("workspace", f"expected a mapping, got {_kind(workspace)}")
@@ -347,6 +350,7 @@ def task_from_data(data: Any, *, source: str | None = None) -> TaskSpec:
         humans=_humans(d.get("humans"), "humans"),
         tolerances=Tolerances(**tol),
         trigger=TriggerParams(**trig),
+        safety=SafetyParams(**safety),
         reaction=_matrix(d.get("reaction"), "reaction"),
         workspace=workspace,
         source=source,

@@ -13,6 +13,23 @@ actions in order:
     wait: SECONDS              stay still
     exit                       leave the workspace (back to the start, then absent)
 
+A step's ``when`` may wait on the engine's progress (``agent``/``subtask``/``phase``/``mode``: a
+scripting convenience for the paper's cases), on time (``time``, ``after``), or on what the
+person can see (``sees``), each condition true at once; ``reaction`` (s) delays the step after
+its conditions first hold, as a person's reaction time does:
+
+    sees: {gripper_on: OBJ}    a robot's gripper is closed on OBJ (the object in the hand)
+    sees: {carrying: OBJ}      a robot's gripper holds OBJ
+    sees: {robot_near: M}      a robot's TCP within M metres of the hand
+    sees: {robot_away: M}      every robot's TCP farther than M metres from the hand
+    sees: {robot_stopped: true} every robot's TCP slower than 1 cm/s
+
+A step with ``patience: S`` and ``otherwise: [actions]`` gives up waiting S seconds after the
+previous step ended and does ``otherwise`` instead (a person nobody takes an object from puts it
+down and leaves). ``motion: minimum_jerk`` (top level) moves the hand with a minimum-jerk
+profile (bell-shaped speed, zero at both ends) whose peak is the move's speed; ``constant``
+(the default) moves at that speed from start to stop.
+
 The same scenario files run in every world (reactask.worlds).
 """
 
@@ -27,6 +44,8 @@ from ..core.task import SpecError, TaskSpec
 
 ACTIONS = ("enter", "move", "grasp", "release", "add", "wait", "exit")
 PHASES = ("approach", "manipulate", "leave", "wait", "idle")
+SEES = ("gripper_on", "carrying", "robot_near", "robot_away", "robot_stopped")
+MOTIONS = ("constant", "minimum_jerk")
 
 
 @dataclass(frozen=True)
@@ -39,6 +58,8 @@ class Trigger:
     mode: str | None = None  # AM / HM
     time: float | None = None  # absolute sim time
     after: float | None = None  # seconds after the previous step finished
+    sees: tuple[tuple[str, Any], ...] = ()  # what the person sees (module docstring)
+    reaction: float = 0.0  # s from the conditions holding to the step starting
 
 
 @dataclass(frozen=True)
@@ -52,6 +73,8 @@ class Action:
 class Step:
     when: Trigger
     actions: tuple[Action, ...]
+    patience: float | None = None  # s after the previous step: then ``otherwise`` instead
+    otherwise: tuple[Action, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -81,7 +104,8 @@ class Scenario:
     human: str | None = None
     description: str = ""
     paper: str = ""
-    speed: float = 0.4  # m/s, the hand's default speed
+    speed: float = 0.4  # m/s, the hand's default speed (the peak, with minimum_jerk)
+    motion: str = "constant"  # or "minimum_jerk"
     expect: Expectation = field(default_factory=Expectation)
     rows: tuple[PaperRowRef, ...] = ()
     source: str | None = None
@@ -129,7 +153,7 @@ def _trigger(v: Any, path: str) -> Trigger:
         return Trigger(agent=who[0], subtask=sub, phase=parts[1])
     if not isinstance(v, dict):
         raise _err(path, f"expected a trigger string or mapping, got {v!r}")
-    allowed = {"agent", "subtask", "phase", "mode", "time", "after"}
+    allowed = {"agent", "subtask", "phase", "mode", "time", "after", "sees", "reaction"}
     for k in v:
         if k not in allowed:
             raise _err(f"{path}.{k}", f"unknown field {k!r}; expected one of "
@@ -138,7 +162,32 @@ def _trigger(v: Any, path: str) -> Trigger:
         raise _err(f"{path}.phase", f"expected one of {', '.join(PHASES)}")
     if "mode" in v and v["mode"] not in ("AM", "HM"):
         raise _err(f"{path}.mode", "expected AM or HM")
-    return Trigger(**v)
+    for k in ("time", "after", "reaction"):
+        if k in v and not (_real(v[k]) and v[k] >= 0):
+            raise _err(f"{path}.{k}", f"expected seconds >= 0, got {v[k]!r}")
+    kw = dict(v)
+    kw["sees"] = _sees(v.get("sees"), f"{path}.sees")
+    kw["reaction"] = float(v.get("reaction", 0.0))
+    return Trigger(**kw)
+
+
+def _sees(v: Any, path: str) -> tuple[tuple[str, Any], ...]:
+    if v is None:
+        return ()
+    if not isinstance(v, dict) or not v:
+        raise _err(path, f"expected a mapping of {', '.join(SEES)}, got {v!r}")
+    out = []
+    for k, arg in v.items():
+        if k not in SEES:
+            raise _err(f"{path}.{k}", f"unknown sight {k!r}; expected one of {', '.join(SEES)}")
+        if k in ("gripper_on", "carrying") and not isinstance(arg, str):
+            raise _err(f"{path}.{k}", f"expected an object's name, got {arg!r}")
+        if k in ("robot_near", "robot_away") and not (_real(arg) and arg > 0):
+            raise _err(f"{path}.{k}", f"expected a distance in m (> 0), got {arg!r}")
+        if k == "robot_stopped" and arg is not True:
+            raise _err(f"{path}.{k}", f"expected true, got {arg!r}")
+        out.append((str(k), arg))
+    return tuple(out)
 
 
 def _action(v: Any, path: str) -> Action:
@@ -168,7 +217,7 @@ def scenario_from_data(d: Any, source: str | None = None) -> Scenario:
     if not isinstance(d, dict):
         raise _err("", "a scenario is a mapping with name, task and steps")
     allowed = {"name", "task", "steps", "human", "description", "paper", "speed", "expect",
-               "rows"}
+               "rows", "motion"}
     for k in d:
         if k not in allowed:
             raise _err(k, f"unknown field {k!r}; expected one of {', '.join(sorted(allowed))}")
@@ -180,14 +229,29 @@ def scenario_from_data(d: Any, source: str | None = None) -> Scenario:
         p = f"steps[{n}]"
         if not isinstance(s, dict) or "actions" not in s:
             raise _err(p, "a step is {when: ..., actions: [...]}")
+        extra = set(s) - {"when", "actions", "patience", "otherwise"}
+        if extra:
+            raise _err(f"{p}.{sorted(extra)[0]}", "unknown field; a step has when, actions, "
+                                                  "patience, otherwise")
         acts = tuple(_action(a, f"{p}.actions[{m}]") for m, a in enumerate(s["actions"], 1))
-        steps.append(Step(_trigger(s.get("when"), f"{p}.when"), acts))
+        patience = s.get("patience")
+        if patience is not None and not (_real(patience) and patience > 0):
+            raise _err(f"{p}.patience", f"expected seconds > 0, got {patience!r}")
+        other = tuple(_action(a, f"{p}.otherwise[{m}]")
+                      for m, a in enumerate(s.get("otherwise") or (), 1))
+        if other and patience is None:
+            raise _err(f"{p}.otherwise", "otherwise needs patience (how long to wait)")
+        steps.append(Step(_trigger(s.get("when"), f"{p}.when"), acts,
+                          float(patience) if patience is not None else None, other))
+    motion = d.get("motion", "constant")
+    if motion not in MOTIONS:
+        raise _err("motion", f"expected one of {', '.join(MOTIONS)}, got {motion!r}")
     e = d.get("expect") or {}
     expect = Expectation(cut=tuple(e.get("cut", ())), success=bool(e.get("success", True)))
     return Scenario(name=str(d["name"]), task=str(d["task"]), steps=tuple(steps),
                     human=d.get("human"), description=str(d.get("description", "")),
                     paper=str(d.get("paper", "")), speed=_speed(d.get("speed", 0.4), "speed"),
-                    expect=expect, rows=_rows(d.get("rows")), source=source)
+                    motion=motion, expect=expect, rows=_rows(d.get("rows")), source=source)
 
 
 def _rows(v: Any) -> tuple[PaperRowRef, ...]:
@@ -243,8 +307,14 @@ def check_scenario(sc: Scenario, spec: TaskSpec) -> None:
                                            f"{', '.join(robots)}")
         if w.subtask is not None and w.agent and not 0 <= w.subtask <= robots[w.agent]:
             raise fail(f"steps[{n}].when", f"{w.agent} has subtasks 1..{robots[w.agent]}")
-        for m, a in enumerate(st.actions, start=1):
-            p = f"steps[{n}].actions[{m}]"
+        for key, arg in w.sees:
+            if key in ("gripper_on", "carrying") and arg not in objects:
+                raise fail(f"steps[{n}].when.sees.{key}", f"no object {arg!r}; objects are "
+                                                          f"{', '.join(objects)}")
+        for m, (a, p) in enumerate(
+                [(a, f"steps[{n}].actions[{k}]") for k, a in enumerate(st.actions, 1)]
+                + [(a, f"steps[{n}].otherwise[{k}]") for k, a in enumerate(st.otherwise, 1)],
+                start=1):
             if a.kind in ("grasp", "add") and a.arg not in objects:
                 raise fail(p, f"no object {a.arg!r}; objects are {', '.join(objects)}")
             if a.kind == "add" and objects[a.arg].present:

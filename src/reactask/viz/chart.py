@@ -146,7 +146,37 @@ def _draw_switch(ax: Axes, sw: Mapping[str, Any], y: float) -> None:
         )
 
 
-def _legend_handles() -> list[Any]:
+# Hazards (run --json "hazards", reactask.eval.hazards): marker, colour, legend label.
+HAZARD_STYLE: dict[str, tuple[str, str, str]] = {
+    "contact": ("X", "#000000", "unsafe contact"),
+    "midair_release": ("v", "#8C564B", "release in mid-air"),
+    "tug": ("D", "#9467BD", "tug"),
+    "order_violation": ("P", "#E377C2", "order violation"),
+}
+SSM_COLOR = "#FF9896"
+
+
+def _draw_hazard(ax: Axes, hz: Mapping[str, Any], y: float) -> None:
+    """An unsafe event on its robot's lane: a marker at its time and a line to its end; an SSM
+    episode as a band along the lane's bottom edge."""
+    t0 = float(hz.get("time") or 0.0)
+    t1 = float(hz.get("end") if hz.get("end") is not None else t0)
+    bottom = y + BAR_HEIGHT / 2
+    if hz.get("kind") == "ssm":
+        ax.fill_between([t0, max(t1, t0 + 0.05)], bottom, bottom + 0.07, color=SSM_COLOR,
+                        lw=0, zorder=2)
+        return
+    marker, color, _ = HAZARD_STYLE.get(str(hz.get("kind")), ("o", "#000000", ""))
+    if t1 > t0:
+        ax.plot([t0, t1], [y, y], color=color, lw=2.0, zorder=6, solid_capstyle="butt")
+    ax.plot(t0, y, marker=marker, color=color, ms=8, mec="white", mew=0.8, zorder=7)
+
+
+def _hazards(result: Mapping[str, Any]) -> list[Mapping[str, Any]]:
+    return [h for h in (result.get("hazards") or []) if h.get("unsafe") and h.get("robot")]
+
+
+def _legend_handles(hazards: Sequence[Mapping[str, Any]] = ()) -> list[Any]:
     handles: list[Any] = [
         Patch(facecolor=PHASE_COLOR[p], edgecolor="white", label=f"{p} (j={j})")
         for p, j in PHASE_INDEX.items()
@@ -161,6 +191,12 @@ def _legend_handles() -> list[Any]:
     handles.append(
         Line2D([], [], ls="", marker="^", color=TO_AM_COLOR, label="switch to AM")
     )
+    kinds = {str(h.get("kind")) for h in hazards}
+    for kind, (marker, color, label) in HAZARD_STYLE.items():
+        if kind in kinds:
+            handles.append(Line2D([], [], ls="", marker=marker, color=color, label=label))
+    if "ssm" in kinds:
+        handles.append(Patch(facecolor=SSM_COLOR, label="faster than SSM allows"))
     return handles
 
 
@@ -189,7 +225,9 @@ def gantt(
         Bars are coloured by phase and labelled ``"i-j"`` (``"w"`` for wait)
         when wide enough; idle segments are not drawn; HM segments are
         hatched with a red edge; mode switches are marked with ▼ (to HM) and
-        ▲ (to AM, annotated ``j*=<cut_phase>``).
+        ▲ (to AM, annotated ``j*=<cut_phase>``); every unsafe hazard of the run
+        (``"hazards"``) is marked on its robot's lane (:data:`HAZARD_STYLE`), and
+        time moving faster than SSM allows is a band under the lane.
     """
     lanes = list(agents) if agents is not None else _agent_order(result)
     lane_y = {name: float(k) for k, name in enumerate(lanes)}
@@ -205,10 +243,13 @@ def gantt(
     for sw in _switches(result):
         if str(sw.get("agent")) in lane_y:
             _draw_switch(ax, sw, lane_y[str(sw.get("agent"))])
+    hazards = [h for h in _hazards(result) if str(h.get("robot")) in lane_y]
+    for hz in hazards:
+        _draw_hazard(ax, hz, lane_y[str(hz.get("robot"))])
     _style_axes(ax, lanes, t_max)
     ax.set_title(_default_title(result) if title is None else title)
     fig.legend(
-        handles=_legend_handles(),
+        handles=_legend_handles(hazards),
         loc="outside lower center",
         ncols=7,
         fontsize=8,

@@ -247,6 +247,8 @@ def _case_section(case: Mapping[str, Any], figs: _Figures) -> str:
     ok = result.get("success")
     meta.append("outcome: " + ('<span class="ok">success</span>' if ok
                                else '<span class="bad">failure</span>'))
+    if "completed" in result:
+        meta.append("completed: " + ("yes" if result.get("completed") else "no"))
     meta.append(f"simulated time {_e(_fmt(result.get('sim_time')))} s")
     if case.get("world"):
         meta.append(f"world: {_e(case['world'])}")
@@ -263,6 +265,7 @@ def _case_section(case: Mapping[str, Any], figs: _Figures) -> str:
                               f"case-{name}-features", f"features of {name}"))
     else:
         parts.append(_na("Feature plot", "no features were recorded"))
+    parts.append(_hazard_table(result))
     rows = _switch_rows(result)
     if rows:
         parts.append(_table(["time [s]", "robot", "to", "reason", "f", "diag Ω_H",
@@ -273,6 +276,36 @@ def _case_section(case: Mapping[str, Any], figs: _Figures) -> str:
     if m:
         parts.append('<p class="meta">metrics — ' + _e(_kv(m)) + "</p>")
     return "\n".join(parts)
+
+
+def _hazard_table(result: Mapping[str, Any]) -> str:
+    """Every hazard of a run (reactask.eval.hazards), unsafe ones first; SSM episodes summed."""
+    hz = list(result.get("hazards") or [])
+    events = [h for h in hz if h.get("kind") != "ssm"]
+    ssm = [h for h in hz if h.get("kind") == "ssm"]
+    if not events and not ssm:
+        return '<p class="meta">No contact, release, tug or order violation.</p>'
+    events.sort(key=lambda h: (not h.get("unsafe"), float(h.get("time") or 0.0)))
+    rows = [[_cell(h.get("time")), _cell(h.get("end")), f"<td>{_e(h.get('kind'))}</td>",
+             _mark(not h.get("unsafe")), f"<td>{_e(h.get('robot') or '—')}</td>",
+             f"<td>{_e(h.get('robot_part') or '—')} / {_e(h.get('human_part') or '—')}</td>",
+             f"<td>{_e(h.get('reason'))}</td>"] for h in events]
+    out = [_table(["time [s]", "end", "hazard", "safe", "robot", "robot / person part",
+                   "reason"], rows)] if rows else []
+    if ssm:
+        total = sum(float(h.get("end") or h.get("time") or 0) - float(h.get("time") or 0)
+                    for h in ssm)
+        out.append(f'<p class="meta">{len(ssm)} episode(s), {total:.2f} s in all, of a robot '
+                   f"moving faster than ISO/TS 15066 speed and separation monitoring allows "
+                   f"at its distance to the person.</p>")
+    return "\n".join(out)
+
+
+def _hazard_counts(result: Mapping[str, Any]) -> str:
+    m = result.get("metrics") or {}
+    keys = ("unsafe_contacts", "midair_releases", "tugs", "order_violations")
+    got = [f"{m[k]} {k.replace('_', ' ')}" for k in keys if m.get(k)]
+    return ", ".join(got) or "none"
 
 
 def _cases_section(cases: Sequence[Mapping[str, Any]] | None, figs: _Figures,
@@ -290,10 +323,11 @@ def _cases_section(cases: Sequence[Mapping[str, Any]] | None, figs: _Figures,
         summary.append([(f'<td><a href="#case-{_e(_slug(str(c.get("name"))))}">'
                          f'{_e(c.get("name"))}</a></td>'),
                         f"<td>{_e(c.get('task'))}</td>", _mark(r.get("success")),
+                        _cell(_hazard_counts(r)), _mark(r.get("completed")),
                         _cell(r.get("sim_time")), _cell(len(sw)),
                         _cell(", ".join(cuts) or None)])
-    parts.append(_table(["case", "task", "success", "time [s]", "mode switches",
-                         "cut-points (robot: i-j*)"], summary))
+    parts.append(_table(["case", "task", "success", "hazards", "completed", "time [s]",
+                         "mode switches", "cut-points (robot: i-j*)"], summary))
     for c in cases:
         parts.append(_case_section(c, figs))
     return "\n".join(parts)
@@ -354,8 +388,10 @@ def _ablations_section(ablations: Mapping[str, Any] | None, figs: _Figures,
     return "\n".join(parts)
 
 
-MC_COLUMNS = ("success_rate", "success_ci95", "contacts_while_human_moving", "mean_idle_s",
-              "mean_cycle_s")
+# The hazard columns first (issue 11): a success rate means little beside them.
+MC_COLUMNS = ("success_rate", "success_ci95", "unsafe_contacts", "midair_releases", "tugs",
+              "order_violations", "min_separation_p05", "ssm_violation_s", "completed_rate",
+              "mean_idle_s", "mean_cycle_s")
 
 
 def _mc_by_task(mc: Mapping[str, Any]) -> dict[str, Mapping[str, Any]]:
@@ -403,8 +439,9 @@ def _kinds_section(by_task: Mapping[str, Mapping[str, Any]]) -> str:
     """Which interventions defeat which method, and the episodes where the method failed, with
     what the run says went wrong."""
     parts = ["<h3>Success by intervention kind</h3>",
-             "<p>Each cell: the share of that kind's episodes the method completed (number of "
-             "episodes in brackets).</p>"]
+             "<p>Each cell: the share of that kind's episodes that were a strict success for "
+             "the method — completed with no unsafe contact, release in mid-air, tug or order "
+             "violation (number of episodes in brackets).</p>"]
     for task, v in by_task.items():
         counts = v.get("interventions") or {}
         kinds = sorted(counts) or sorted({k for m in methods_of(v)
@@ -426,13 +463,13 @@ def _kinds_section(by_task: Mapping[str, Mapping[str, Any]]) -> str:
         if fails:
             frows = [[f"<td>{_e(f.get('episode'))}</td>", f"<td>{_e(f.get('kind'))}</td>",
                       f"<td>{_e(f.get('failure'))}</td>"] for f in fails[:50]]
-            parts.append(f"<p>Episodes that defeat the method — not completed, or a contact "
-                         f"with a moving hand ({len(fails)}; the first 50; each entry's drawn "
-                         f"scenario is in the montecarlo --json output):</p>")
+            parts.append(f"<p>Episodes that defeat the method — not completed, or a hazard "
+                         f"({len(fails)}; the first 50; each entry's drawn scenario and "
+                         f"hazards are in the montecarlo --json output):</p>")
             parts.append(_table(["episode", "intervention", "what the run says"], frows))
         else:
-            parts.append("<p>The method completed every episode of this task, with no "
-                         "contact with a moving hand.</p>")
+            parts.append("<p>The method completed every episode of this task with no "
+                         "hazard.</p>")
     return "\n".join(parts)
 
 

@@ -135,7 +135,9 @@ def _header(result: Mapping[str, Any]) -> str:
     return (
         f"task={result.get('task')}  scenario={result.get('scenario') or '-'}  "
         + (f"method={method}  " if method not in (None, "method") else "")
-        + f"success={result.get('success')}  sim_time={sim}"
+        + f"success={result.get('success')}  "
+        + (f"completed={result.get('completed')}  " if "completed" in result else "")
+        + f"sim_time={sim}"
     )
 
 
@@ -144,12 +146,14 @@ def text_summary(result: Mapping[str, Any]) -> str:
 
     Layout::
 
-        task=stacking  scenario=S-c  success=True  sim_time=31.20 s
+        task=stacking  scenario=S-c  success=True  completed=True  sim_time=31.20 s
         A1  0:w  1:a m l  2:a(HM) a m l  | HM periods: 1, HM time: 2.30 s
         A2  ...
         mode switches: 2
           t=5.00 A1 -> HM (human-moving)
           t=7.30 A1 -> AM  f=[1,0,1,1] Ω_H=[1,0,0] j*=1 next=2
+        hazards: 1
+          t=10.20 contact: A1's gripper touched H's forearm at 0.00 m/s
 
     Phase letters: a=approach, m=manipulate, l=leave, w=wait; ``(HM)`` marks
     segments executed in human-aware mode; idle segments are omitted and
@@ -166,4 +170,10 @@ def text_summary(result: Mapping[str, Any]) -> str:
     switches = _switches(result)
     lines.append(f"mode switches: {len(switches)}")
     lines.extend(_switch_line(sw) for sw in switches)
+    hazards = [h for h in result.get("hazards") or [] if h.get("unsafe")
+               and h.get("kind") != "ssm"]
+    if hazards:
+        lines.append(f"hazards: {len(hazards)}")
+        lines.extend(f"  t={float(h['time']):.2f} {h['kind']}: {h['reason']}"
+                     for h in hazards)
     return "\n".join(lines)

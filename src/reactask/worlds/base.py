@@ -34,5 +34,6 @@ class World(Protocol):
         ...
 
     # Optional, for the run metrics (:func:`reactask.eval.runner.episode_metrics`):
-    #   contacts() -> [(human, robot, hand speed)] for the hands touching a robot now;
+    #   truth() -> reactask.worlds.truth.Truth, the ground truth the hazards are measured on
+    #     (bodies as capsules, who holds what, speeds; reactask.eval.hazards);
     #   toppled() -> names of the objects that have tipped over.

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Sequence
+import math
+from typing import NamedTuple, Sequence
 
 from ..core.task import HumanSpec, SpecError, TaskSpec
 from ..core.types import Decision
@@ -10,6 +11,26 @@ from ..specs.scenario import Action, Scenario, Trigger, resolve_point
 from .motion import step_toward
 
 DEFAULT_START = (0.0, 0.8, 0.25)
+STOPPED = 0.01  # m/s: a robot slower than this looks stopped
+GRIPPER_ON = 0.02  # m past an object's half size: a closed gripper this close is on it
+
+
+class RobotSeen(NamedTuple):
+    """What a person can see of one robot: where its gripper is, whether it is closed, how fast
+    it moves and what it holds. The worlds pass one per robot to :meth:`ScriptedHuman.step`."""
+
+    name: str
+    tcp: tuple[float, float, float]
+    closed: bool
+    speed: float
+    holding: str | None
+
+
+def minimum_jerk(tau: float) -> float:
+    """The minimum-jerk position profile s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ on τ ∈ [0, 1] (Flash and
+    Hogan, 1985): a reach's bell-shaped speed, peak 1.875 × mean at τ = 1/2."""
+    t = min(1.0, max(0.0, tau))
+    return t * t * t * (10.0 + t * (-15.0 + 6.0 * t))
 
 
 class ScriptedHuman:
@@ -33,12 +54,60 @@ class ScriptedHuman:
         self.t_action = 0.0
         self.log: list[tuple[float, int, str]] = []
         self.speed = 0.0  # m/s over the last step (ground truth, for the metrics)
+        self.motion = scenario.motion if scenario else "constant"
+        self._seen_since: float | None = None  # when the step's conditions first held
+        self._gave_up = False  # running the step's ``otherwise`` actions
+        self._from: list[float] = []  # a minimum-jerk move's start
 
     @property
     def done(self) -> bool:
         return self.k >= len(self.steps) and not self.inside
 
-    def _fires(self, w: Trigger, t: float, decisions: Sequence[Decision]) -> bool:
+    def _sees(self, w: Trigger, seen: Sequence[RobotSeen] | None,
+              objects: dict[str, list[float] | None]) -> bool:
+        if not w.sees:
+            return True
+        if seen is None:
+            return False  # a world that shows nothing: the sight never comes
+        hand = self.pos
+        for key, arg in w.sees:
+            if key == "gripper_on":
+                o = objects.get(arg)
+                if o is None:
+                    return False
+                half = max(next(x.size for x in self.spec.objects if x.name == arg)) / 2
+                if not any(r.closed and math.dist(r.tcp, o) <= half + GRIPPER_ON for r in seen):
+                    return False
+            elif key == "carrying":
+                if not any(r.holding == arg for r in seen):
+                    return False
+            elif key == "robot_near":
+                if not any(math.dist(r.tcp, hand) <= arg for r in seen):
+                    return False
+            elif key == "robot_away":
+                if not all(math.dist(r.tcp, hand) > arg for r in seen):
+                    return False
+            elif key == "robot_stopped":
+                if not all(r.speed < STOPPED for r in seen):
+                    return False
+        return True
+
+    def _fires(self, w: Trigger, t: float, decisions: Sequence[Decision],
+               seen: Sequence[RobotSeen] | None = None,
+               objects: dict[str, list[float] | None] | None = None) -> bool:
+        if not self._holds(w, t, decisions, seen, objects or {}):
+            self._seen_since = None
+            return False
+        if self._seen_since is None:
+            self._seen_since = t
+        # A person reacts to what they see after a delay; what they saw stays seen.
+        return t - self._seen_since >= w.reaction - 1e-9
+
+    def _holds(self, w: Trigger, t: float, decisions: Sequence[Decision],
+               seen: Sequence[RobotSeen] | None, objects: dict[str, list[float] | None]
+               ) -> bool:
+        if self._seen_since is not None:
+            return True  # seen once: the reaction runs its course
         if w.time is not None and t < w.time:
             return False
         if w.after is not None and t - self.t_done < w.after:
@@ -53,41 +122,60 @@ class ScriptedHuman:
                 return False
             if w.mode is not None and d.mode.value != w.mode:
                 return False
-        return True
+        return self._sees(w, seen, objects)
 
     def step(self, t: float, dt: float, decisions: Sequence[Decision],
-             objects: dict[str, list[float] | None]) -> None:
+             objects: dict[str, list[float] | None],
+             seen: Sequence[RobotSeen] | None = None) -> None:
+        """Advance the script by ``dt`` from ``t``: ``decisions`` serve the scripting triggers
+        (agent/subtask/phase/mode), ``seen`` what the person sees (``sees``)."""
         before = list(self.pos)
-        self._step(t, dt, decisions, objects)
+        self._step(t, dt, decisions, objects, seen)
         d = [a - b for a, b in zip(self.pos, before)]
         self.speed = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) ** 0.5 / dt if dt > 0 else 0.0
 
+    def _actions(self) -> tuple[Action, ...]:
+        step = self.steps[self.k]
+        return step.otherwise if self._gave_up else step.actions
+
     def _step(self, t: float, dt: float, decisions: Sequence[Decision],
-              objects: dict[str, list[float] | None]) -> None:
+              objects: dict[str, list[float] | None],
+              seen: Sequence[RobotSeen] | None = None) -> None:
         if self.k >= len(self.steps):
             return
         step = self.steps[self.k]
         if self.a < 0:
-            if not self._fires(step.when, t, decisions):
-                return
+            if not self._fires(step.when, t, decisions, seen, objects):
+                if step.patience is None or t - self.t_done < step.patience - 1e-9:
+                    return
+                self._gave_up = True  # nobody came: do what a person then does
+                self.log.append((round(t, 6), self.k + 1, "patience"))
+                if not step.otherwise:
+                    self._finish_step(t)
+                    return
+            self._seen_since = None
             self._begin(0, t, objects)
-        act = step.actions[self.a]
+        act = self._actions()[self.a]
         if self._advance(act, t, dt, objects):
             self._next(t, objects)
 
+    def _finish_step(self, t: float) -> None:
+        self.k += 1
+        self.a = -1
+        self.t_done = t
+        self._gave_up = False
+
     def _next(self, t: float, objects) -> None:
-        step = self.steps[self.k]
-        if self.a + 1 < len(step.actions):
+        if self.a + 1 < len(self._actions()):
             self._begin(self.a + 1, t, objects)
         else:
-            self.k += 1
-            self.a = -1
-            self.t_done = t
+            self._finish_step(t)
 
     def _begin(self, a: int, t: float, objects) -> None:
         self.a = a
         self.t_action = t
-        act = self.steps[self.k].actions[a]
+        self._from = list(self.pos)
+        act = self._actions()[a]
         self.log.append((round(t, 6), self.k + 1, act.kind))
         # Instant actions take effect when they begin.
         if act.kind == "enter":
@@ -114,14 +202,27 @@ class ScriptedHuman:
                 off = self.held[1]
                 if isinstance(act.arg, list) or str(act.arg).endswith(".target"):
                     goal = [goal[i] - off[i] for i in range(3)]
-            self.pos, arrived = step_toward(self.pos, goal, speed * dt)
-            return arrived
+            return self._move(goal, speed, t, dt)
         if act.kind == "wait":
             return t - self.t_action >= float(act.arg) - 1e-9
         if act.kind == "exit":
             self.held = None
-            self.pos, arrived = step_toward(self.pos, self.start, speed * dt)
+            arrived = self._move(self.start, speed, t, dt)
             if arrived:
                 self.inside = False
             return arrived
         return True
+
+    def _move(self, goal: Sequence[float], speed: float, t: float, dt: float) -> bool:
+        """One tick of a move toward ``goal`` (which may itself move): at ``speed`` throughout,
+        or along a minimum-jerk profile from where the move began, ``speed`` at its peak."""
+        if self.motion != "minimum_jerk":
+            self.pos, arrived = step_toward(self.pos, goal, speed * dt)
+            return arrived
+        a = self._from
+        d = math.dist(a, goal)
+        duration = max(1.875 * d / speed, 2 * dt)
+        tau = (t + dt - self.t_action) / duration
+        s = minimum_jerk(tau)
+        self.pos = [a[i] + s * (goal[i] - a[i]) for i in range(3)]
+        return tau >= 1.0

@@ -2,7 +2,8 @@
 
 End effectors move in straight lines at bounded speed toward each decision's target. A closed
 gripper within the engage tolerance of an object's grasp point takes the object along; a pusher in
-contact moves it; objects whose target is given relative to another object ride along with it
+contact moves it only the way it presses (a fix down, or along the table by friction, never
+up); objects whose target is given relative to another object ride along with it
 while they sit at that target (blocks threaded on a bar). A scripted hand (:mod:`.human`) moves,
 grasps, holds, hands over, releases and adds objects. Nothing falls, nothing collides: this world
 checks the logic, the physics world checks the motion.
@@ -19,11 +20,13 @@ from ..core.model import TaskModel
 from ..core.task import Pattern, TaskSpec
 from ..core.types import Decision, Mode, Observation, Phase
 from ..specs.scenario import Scenario
-from .sensing import PeopleWorld
+from .bodies import TableTop, arm_body, person_body
+from .human import RobotSeen
 from .motion import step_toward
+from .sensing import PeopleWorld
+from .truth import PersonTruth, RobotTruth, Truth
 
 Vec = list[float]
-CONTACT_RADIUS = 0.03  # m: a hand this close to an end effector touches it
 
 
 class KinematicWorld(PeopleWorld):
@@ -37,8 +40,20 @@ class KinematicWorld(PeopleWorld):
         self.model = TaskModel(spec)
         self._subtasks = {r.name: r.subtasks for r in spec.robots}
         self._objspec = {o.name: o for o in spec.objects}
-        self._riders = [(s.object, s.relative_to, s.target)
-                        for r in spec.robots for s in r.subtasks if s.relative_to]
+        # (object, base, target in the base's frame, push axis): an object threaded on its base
+        # (a block pushed along a bar) rides with it wherever it is along the push axis.
+        self._riders = []
+        for r in spec.robots:
+            for s in r.subtasks:
+                if not s.relative_to:
+                    continue
+                axis = None
+                if s.pattern is Pattern.PUSH and s.handle:
+                    h = self._objspec[s.object].handles[s.handle]
+                    n = math.hypot(h[0], h[1])
+                    axis = (-h[0] / n, -h[1] / n, 0.0) if n > 1e-9 else None
+                self._riders.append((s.object, s.relative_to, s.target, axis))
+        self._table = TableTop.of(spec.workspace)
         self.reset()
 
     # -- lifecycle ---------------------------------------------------------------------------
@@ -47,6 +62,8 @@ class KinematicWorld(PeopleWorld):
         self.time = 0.0
         self.ee: dict[str, Vec] = {r.name: list(r.home) for r in self.spec.robots}
         self.grip = {r.name: False for r in self.spec.robots}
+        self.closed = {r.name: False for r in self.spec.robots}  # gripping or pressing
+        self.ee_speed = {r.name: 0.0 for r in self.spec.robots}
         self.held: dict[str, tuple[str, Vec] | None] = {r.name: None for r in self.spec.robots}
         self.objects: dict[str, Vec | None] = {
             o.name: (list(o.position) if o.present else None) for o in self.spec.objects}
@@ -55,19 +72,23 @@ class KinematicWorld(PeopleWorld):
     def object_positions(self) -> dict[str, tuple[float, float, float] | None]:
         return {k: (tuple(v) if v is not None else None) for k, v in self.objects.items()}
 
-    def contacts(self) -> list[tuple[str, str, float]]:
-        """(human, robot, hand speed) for every hand within 3 cm of an end effector now."""
-        out = []
-        for h in self.humans:
-            if not h.inside:
-                continue
-            for name, ee in self.ee.items():
-                if math.dist(h.pos, ee) <= CONTACT_RADIUS:
-                    out.append((h.name, name, h.speed))
-        return out
-
     def toppled(self) -> list[str]:
         return []  # nothing rotates here
+
+    def truth(self) -> Truth:
+        """The ground truth now (:mod:`.truth`): the arms as :func:`~.bodies.arm_body` from
+        their bases, the people as :func:`~.bodies.person_body`."""
+        robots = tuple(
+            RobotTruth(r.name, arm_body(r.base, self.ee[r.name]), np.array(self.ee[r.name]),
+                       self.ee_speed[r.name], self.closed[r.name],
+                       self.held[r.name][0] if self.held[r.name] is not None else None)
+            for r in self.spec.robots)
+        people = tuple(
+            PersonTruth(h.name, h.inside,
+                        person_body(h.pos, h.start, self._table) if h.inside else None,
+                        np.array(h.pos), h.speed, h.held[0] if h.held is not None else None)
+            for h in self.humans)
+        return Truth(round(self.time, 9), robots, people, self.object_positions())
 
     # -- sensing -----------------------------------------------------------------------------
 
@@ -97,13 +118,26 @@ class KinematicWorld(PeopleWorld):
         riding = self._riding()
         # People act first: they see the robots' decisions of this tick (their triggers).
         hand_held: set[str] = set()
+        seen = [RobotSeen(r.name, tuple(self.ee[r.name]), self.closed[r.name],
+                          self.ee_speed[r.name],
+                          self.held[r.name][0] if self.held[r.name] is not None else None)
+                for r in self.spec.robots]
         for human in self.humans:
-            human.step(self.time, dt, decisions, self.objects)
+            before_held = human.held
+            logged = len(human.log)
+            human.step(self.time, dt, decisions, self.objects, seen)
             if human.held is not None:
                 obj, off = human.held
                 self.objects[obj] = [human.pos[0] + off[0], human.pos[1] + off[1],
                                      human.pos[2] + off[2]]
                 hand_held.add(obj)
+            elif (before_held is not None and self.objects.get(before_held[0]) is not None
+                  and any(a == "release" for _, _, a in human.log[logged:])):
+                # A release that begins in the tick the move before it arrives: the object is
+                # let go where the hand brought it, not one tick short of it.
+                obj, off = before_held
+                self.objects[obj] = [human.pos[0] + off[0], human.pos[1] + off[1],
+                                     human.pos[2] + off[2]]
         carried: dict[str, list[Vec]] = {}
         for d, r in zip(decisions, self.spec.robots):
             name = r.name
@@ -127,8 +161,42 @@ class KinematicWorld(PeopleWorld):
                     self.held[name] = held = (st.object, [o[0] - ee[0], o[1] - ee[1],
                                                           o[2] - ee[2]])
             self.grip[name] = d.grip
+            self.closed[name] = want
+            before_ee = list(ee)
             if d.target is not None and d.mode is Mode.AM:
-                self.ee[name] = ee = step_toward(ee, d.target, r.speed * dt)[0]
+                moved = step_toward(ee, d.target, r.speed * dt)[0]
+                self.ee_speed[name] = math.dist(moved, ee) / dt
+                self.ee[name] = ee = moved
+            else:
+                self.ee_speed[name] = 0.0
+            if held is not None and pushing:
+                # A push moves the object only along the way the finger presses into it (from
+                # the contact point toward the object's centre, in the table plane): it neither
+                # pulls nor drags sideways. A fix presses it down and, by friction, drags it
+                # along the table with the finger, but never lifts it. Both need the finger at
+                # the contact point now, not only when the contact began.
+                obj = held[0]
+                o = self.objects[obj]
+                if o is None or obj in hand_held:
+                    self.held[name] = None
+                    continue
+                off = self._objspec[obj].handles.get(st.handle, (0.0, 0.0, 0.0)) \
+                    if st.handle else (0.0, 0.0, 0.0)
+                contact = [o[0] + off[0], o[1] + off[1], o[2] + off[2]]
+                if math.dist(before_ee, contact) > 1.5 * tol.engage:
+                    self.held[name] = None
+                    continue
+                step = [ee[i] - before_ee[i] for i in range(3)]
+                if st.pattern is Pattern.PUSH:
+                    nx, ny = -off[0], -off[1]
+                    norm = math.hypot(nx, ny)
+                    amount = (step[0] * nx + step[1] * ny) / norm if norm > 1e-9 else 0.0
+                    move = ([nx / norm * amount, ny / norm * amount, 0.0] if amount > 0
+                            else [0.0, 0.0, 0.0])
+                else:
+                    move = [step[0], step[1], min(0.0, step[2])]
+                carried.setdefault(obj, []).append([o[i] + move[i] for i in range(3)])
+                continue
             if held is not None:
                 obj, off = held
                 if obj in hand_held:
@@ -156,10 +224,14 @@ class KinematicWorld(PeopleWorld):
     def _riding(self) -> list[tuple[str, str]]:
         out = []
         tol = 1.5 * self.spec.tolerances.target
-        for obj, base, rel in self._riders:
+        for obj, base, rel, axis in self._riders:
             o, b = self.objects[obj], self.objects[base]
             if o is None or b is None:
                 continue
-            if math.dist(o, [b[0] + rel[0], b[1] + rel[1], b[2] + rel[2]]) <= tol:
+            diff = [o[i] - b[i] - rel[i] for i in range(3)]
+            if axis is not None:
+                along = sum(diff[i] * axis[i] for i in range(3))
+                diff = [diff[i] - along * axis[i] for i in range(3)]
+            if math.sqrt(sum(v * v for v in diff)) <= tol and (obj, base) not in out:
                 out.append((obj, base))
         return out

@@ -2,8 +2,10 @@ name: A-c
 task: assembly
 paper: Sec. V.B.2 A-(c), Table III, Fig. 11
 description: >-
-  While A2 holds the bar's right end, the person slides the bar off its pose and YR away
-  from its place, then leaves: A1 must grasp the bar again before A2 lets go and redoes its push.
+  After A1 has let go of the bar (A2 holds its right end), the person, who had left the cell,
+  comes back and moves YR away from its place on the bar, then leaves: the paper's A-(c). A1
+  must grasp the bar again (its hold is needed until A2 has pushed YR, r̄^{32}), and A2 redoes
+  its push once A1 holds the bar.
 steps:
   - when: {agent: A1, subtask: 3, phase: leave}
     actions:
@@ -11,21 +13,19 @@ steps:
       # fingers at rest (about 0.3 s) before it rises
       - wait: 0.8
       - enter
-      - move: bar
-      - grasp: bar
-      # slid 2 cm along its axis, through the arches (lifting it would lift them too, and put
-      # YL off its place as well: a different case)
-      - move: [0.02, 0.0, 0.01]
-      - release
       - move: YR
       - grasp: YR
-      - move: [0.10, 0.0, 0.035]
+      - move: [0.10, 0.0, 0.0165]  # set down over the bar, where an arch rests
       - release
       - exit
 expect:
   cut:
-    # A1 is not at the bar, which is off its hold pose: approach (grasp it again).
-    - {agent: A1, subtask: 3, features: [1, 1, 1, 0], cut_phase: 1}
+    # The paper: A1 [1 1 1 0] -> approach, grasp the bar again (its hold is still needed until A2
+    # has pushed YR). Ours: its hold ended when it let go of the bar, and only the geometry
+    # re-opens a finished subtask (paper-notes N3), so f1 = 0 and A1 leaves: a row that differs,
+    # measured (paper-notes N19).
+    - {agent: A1, subtask: 3, features: [0, 1, 1, 0], cut_phase: 3, next_subtask: 4,
+       paper: {features: [1, 1, 1, 0], cut_phase: 1}}
     # A2 holds the bar, its earlier push is undone: carry the bar back, release, redo S2.
     - {agent: A2, subtask: 3, features: [1, 0, 1, 1], cut_phase: 1, next_subtask: 2}
 # The rows of Tables II-IV this case gives (reactask tables): the nth switch back to AM of an agent

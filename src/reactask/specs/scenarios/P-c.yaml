@@ -18,6 +18,10 @@ steps:
       - exit
 expect:
   cut:
+    # A2's first cut-point (the row P-(c)-1-A2, N20): the person holds still at c1, A2 goes back
+    # to its fix; Table IV prints [0 1 0 0] -> 3, which is A2's reaction only after h_e.
+    - {agent: A2, subtask: 1, features: [1, 1, 0, 0], cut_phase: 1,
+       paper: {features: [0, 1, 0, 0], cut_phase: 3}}
     # A2 comes to press c1 too, finds the person's hand there and stays in HM while A1 works
     # (h_e); both touch c1: A2 leaves to reset (Table IV prints [0 1 0 0] -> 3 for P-(c)-1-A2).
     - {agent: A2, subtask: 1, features: [1, 0, 0, 0], cut_phase: 3}
@@ -29,7 +33,10 @@ expect:
 # (on a subtask); nth < 0 counts from the end.
 rows:
   "P-(c)-1-A1": {agent: A1, subtask: 1}
-  "P-(c)-1-A2": {agent: A2, subtask: 1, nth: -1}
-  # P-(c)-2: the person exits while A1 holds c2 at its target and A2 is at c1: the last cuts
+  # A2's first cut-point on c1 (it goes back to its fix as soon as the person holds still, then
+  # h_e stops it again and it leaves: `reactask tables` lists that second switch beside it)
+  "P-(c)-1-A2": {agent: A2, subtask: 1}
+  # P-(c)-2 is the paper's second event (the person exits while A1 holds c2 at its target and A2
+  # is at c1): the last cuts
   "P-(c)-2-A1": {agent: A1, subtask: 2, nth: -1}
   "P-(c)-2-A2": {agent: A2, nth: -1}

@@ -18,9 +18,11 @@ compiled ``mujoco.MjModel`` with index maps by spec name. What is in it:
   clipped to [0.05, 0.3] kg. ``shape: cable`` objects are plain rigid boxes for now (no flex).
   Objects with ``present: False`` are parked on the floor in a hidden area
   (:data:`PARK_ORIGIN`, x = 2 m + 0.15 m per object, y = 2 m) until someone places them;
-* **humans**: a mocap body ``<human>/hand`` each (a 4 cm sphere for the hand and a forearm
-  capsule going back and up from it), at the human's ``start`` (or :data:`HAND_DEFAULT`); it
-  collides with objects and robots (not with the table or other hands);
+* **humans**: a mocap body ``<human>/hand`` each (a 4 cm sphere), at the human's ``start`` (or
+  :data:`HAND_DEFAULT`); it collides with objects and robots (not with the table or other
+  hands); and mocap capsules ``<human>/torso``, ``/upper_arm``, ``/forearm`` that draw the
+  person's body (:data:`BODY_PARTS`, posed by the world from
+  :func:`reactask.worlds.bodies.person_body`; they collide with nothing);
 * **grasp assist**: a ``weld`` equality ``grasp/<robot>/<object>`` between every robot's
   ``<robot>/gripper`` body and every object body, inactive by default;
   :meth:`SceneModel.attach`/:meth:`SceneModel.detach` switch one on at the current relative pose;
@@ -45,6 +47,8 @@ import numpy as np
 from ...core.task import ObjectSpec, TaskSpec
 from ...specs.colors import COLORS
 from . import arm as A
+from ..bodies import (FOREARM, R_FORE, R_TORSO, R_UPPER, UPPER_ARM, Body, TableTop,
+                      person_body)
 from .ik import down_quat, solve_pose
 
 FLOOR_Z = -0.75
@@ -118,6 +122,7 @@ class HumanIndex:
     body_id: int
     mocap_id: int
     start: tuple[float, float, float]
+    parts: Mapping[str, int] = None  # type: ignore[assignment]  # body part -> mocap id
 
 
 @dataclass
@@ -187,6 +192,12 @@ class SceneModel:
 
     def set_hand(self, data: mujoco.MjData, human: str, position: Sequence[float]) -> None:
         data.mocap_pos[self.humans[human].mocap_id] = position
+
+    def set_body(self, data: mujoco.MjData, human: str, body: Body) -> None:
+        """Pose the drawn torso, upper arm and forearm of ``human`` on ``body``'s capsules."""
+        for mocap, pos, quat in _part_poses(body, self.humans[human].parts):
+            data.mocap_pos[mocap] = pos
+            data.mocap_quat[mocap] = quat
 
     # -- grasp assist ------------------------------------------------------------------
 
@@ -313,15 +324,41 @@ def _object_xml(o: ObjectSpec, pos: Sequence[float], quat: Sequence[float]) -> s
             '    </body>')
 
 
+# The person's body parts drawn beside the mocap hand (reactask.worlds.bodies.person_body), each a
+# mocap capsule of the part's length whose pose the world sets every tick: they are for the eye
+# (videos, Foxglove) and collide with nothing; the evaluation measures the same capsules.
+BODY_PARTS = {"torso": (R_TORSO, 0.20), "upper_arm": (R_UPPER, UPPER_ARM / 2),
+              "forearm": (R_FORE, FOREARM / 2)}
+
+
+def _part_poses(body: Body, parts: Mapping[str, int]):
+    """(mocap id, centre, quaternion whose z is the capsule's axis) of each drawn part."""
+    for k, part in enumerate(body.parts):
+        mocap = parts.get(part)
+        if mocap is None:
+            continue
+        a, b = np.asarray(body.a[k]), np.asarray(body.b[k])
+        axis = b - a
+        quat = np.array([1.0, 0.0, 0.0, 0.0])
+        if float(np.linalg.norm(axis)) > 1e-9:
+            mujoco.mju_quatZ2Vec(quat, axis)
+        yield mocap, (a + b) / 2, quat
+
+
 def _human_xml(name: str, start: Sequence[float]) -> str:
     col = f'contype="{A.COL_HUMAN}" conaffinity="{A.COL_OBJECT | A.COL_ROBOT}"'
     skin = "0.92 0.72 0.6 1"
+    cloth = "0.35 0.45 0.65 1"
+    parts = "".join(
+        f'    <body name="{name}/{part}" mocap="true" pos="{_f(*start)}">\n'
+        f'      <geom name="{name}/{part}" type="capsule" size="{r:.6g} {half:.6g}" '
+        f'rgba="{cloth if part != "forearm" else skin}" contype="0" conaffinity="0" '
+        f'group="2"/>\n'
+        f'    </body>\n' for part, (r, half) in BODY_PARTS.items())
     return (f'<body name="{name}/hand" mocap="true" pos="{_f(*start)}">\n'
             f'      <geom name="{name}/hand" type="sphere" size="{HAND_RADIUS}" rgba="{skin}" '
             f'{col}/>\n'
-            f'      <geom name="{name}/forearm" type="capsule" fromto="0 0.04 0.012 0 0.28 0.12" '
-            f'size="0.03" rgba="{skin}" {col}/>\n'
-            f'    </body>')
+            f'    </body>\n' + parts)
 
 
 def _arm_ready(prefix: str, base: Sequence[float], yaw: float,
@@ -487,8 +524,10 @@ def build_scene(spec: TaskSpec) -> SceneModel:
     for h in spec.humans:
         b = model.body(f"{h.name}/hand").id
         start = tuple(float(v) for v in (h.start if h.start is not None else HAND_DEFAULT))
+        parts = {p: int(model.body_mocapid[model.body(f"{h.name}/{p}").id])
+                 for p in BODY_PARTS}
         humans[h.name] = HumanIndex(name=h.name, body_id=b, mocap_id=int(model.body_mocapid[b]),
-                                    start=start)
+                                    start=start, parts=parts)
     welds = {(r.name, o.name): model.equality(weld_name(r.name, o.name)).id
              for r in spec.robots for o in spec.objects}
 
@@ -502,8 +541,12 @@ def build_scene(spec: TaskSpec) -> SceneModel:
         ctrl[ri.finger_actuator_ids] = A.finger_ctrl(A.STROKE)
     mpos = np.zeros((model.nmocap, 3))
     mquat = np.tile([1.0, 0.0, 0.0, 0.0], (model.nmocap, 1))
+    table = TableTop.of(spec.workspace)
     for hi in humans.values():
         mpos[hi.mocap_id] = hi.start
+        for part, pos, quat in _part_poses(person_body(hi.start, hi.start, table), hi.parts):
+            mpos[part] = pos
+            mquat[part] = quat
     mspec.add_key(name="ready", qpos=qpos.tolist(), ctrl=ctrl.tolist(),
                   mpos=mpos.ravel().tolist(), mquat=mquat.ravel().tolist())
     model = mspec.compile()

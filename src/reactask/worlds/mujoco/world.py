@@ -23,7 +23,10 @@ from ...core.model import TaskModel
 from ...core.task import Pattern, TaskSpec
 from ...core.types import Decision, Mode, Observation, Phase
 from ...specs.scenario import Scenario
+from ..bodies import Body, TableTop, person_body
+from ..human import RobotSeen
 from ..sensing import PeopleWorld
+from ..truth import PersonTruth, RobotTruth, Truth
 from . import arm as A
 from .arm import JOINT_LIMITS, KP, KV
 from .ik import ArmIK
@@ -45,6 +48,36 @@ OPEN_MAX = 0.8  # s: ... or after this long
 SERVO_LEAD = np.array(KV) / np.array(KP)  # s, per joint
 MAX_JOINT_SPEED = 2.0  # rad/s, ArmIK's velocity limit
 RESYNC = 0.05  # m: a reference this far from the IK's commanded TCP restarts at the TCP
+
+
+def _part(geom: str) -> str:
+    """The body part of an arm's collision geom (reactask.worlds.mujoco.arm's names)."""
+    g = geom.split("/", 1)[-1]
+    if g.startswith(("base", "link1")):
+        return "base"
+    if g.startswith(("upper_arm", "elbow")):
+        return "upper_arm"
+    if g.startswith("forearm"):
+        return "forearm"
+    if g.startswith("wrist"):
+        return "wrist"
+    return "gripper"  # coupling, housing, fingers, pads
+
+
+def _capsule_of(model: mujoco.MjModel, g: int) -> tuple[int, float, float]:
+    """(local axis, half length, radius) of the capsule that stands for geom ``g``: a capsule
+    or cylinder as itself, a sphere as a point, a box as the capsule along its longest side
+    with its middle half-size as radius (it overstates the gripper housing's flat side by up
+    to 3 cm: on the safe side for a separation)."""
+    size = model.geom_size[g]
+    t = model.geom_type[g]
+    if t in (mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER):
+        return 2, float(size[1]), float(size[0])
+    if t == mujoco.mjtGeom.mjGEOM_SPHERE:
+        return 2, 0.0, float(size[0])
+    order = np.argsort(size)
+    r = float(size[order[1]])
+    return int(order[2]), max(float(size[order[2]]) - r, 0.0), r
 
 
 def _z_axis(q: Sequence[float]) -> np.ndarray:
@@ -94,6 +127,21 @@ class MujocoWorld(PeopleWorld):
             self.model.geom_conaffinity[gs] = 0
         self._robot_geoms = {name: np.flatnonzero(np.isin(self.model.geom_bodyid, r.body_ids))
                              for name, r in self.scene.robots.items()}
+        self._table = TableTop.of(spec.workspace)
+        # The arms' collision geometry as capsules, for the ground truth (truth()).
+        self._capsules = {}
+        for name, gs in self._robot_geoms.items():
+            gs = [g for g in gs if self.model.geom_contype[g] or self.model.geom_conaffinity[g]]
+            caps = [_capsule_of(self.model, g) for g in gs]
+            self._capsules[name] = (
+                np.array(gs), tuple(_part(self.model.geom(g).name) for g in gs),
+                np.array([c[0] for c in caps]), np.array([c[1] for c in caps]),
+                tuple(c[2] for c in caps))
+        self._pads = {name: [self.model.geom(f"{name}/finger_{side}_pad").id
+                             for side in ("left", "right")] for name in self.scene.robots}
+        self._object_geom = {g: name for name, o in self.scene.objects.items()
+                             for g in range(self.model.ngeom)
+                             if self.model.geom_bodyid[g] == o.body_id}
         self.reset()
 
     # -- lifecycle -------------------------------------------------------------------------
@@ -113,9 +161,12 @@ class MujocoWorld(PeopleWorld):
         self._settle: dict[str, dict | None] = {r: None for r in self.scene.robots}
         self._q_prev: dict[str, np.ndarray | None] = {r: None for r in self.scene.robots}
         self.added: set[str] = set()
+        self._closed = {r: False for r in self.scene.robots}
+        self._tcp_speed = {r: 0.0 for r in self.scene.robots}
         self._reset_people()
         for h in self.humans:
             self.scene.set_hand(self.data, h.name, h.pos)
+            self.scene.set_body(self.data, h.name, person_body(h.pos, h.start, self._table))
         # human -> (object, its offset from the hand)
         self._hand_held: dict[str, tuple[str, np.ndarray] | None] = {h.name: None
                                                                     for h in self.humans}
@@ -134,18 +185,6 @@ class MujocoWorld(PeopleWorld):
                 out[name] = None
         return out
 
-    def contacts(self) -> list[tuple[str, str, float]]:
-        """(human, robot, hand speed) for every hand within 1 cm of a robot's geometry now."""
-        out = []
-        for h in self.humans:
-            if not h.inside:
-                continue
-            for name, robot_geoms in self._robot_geoms.items():
-                if any(mujoco.mj_geomDistance(self.model, self.data, g, rg, 0.01, None) < 0.01
-                       for g in self.hand_geoms[h.name] for rg in robot_geoms):
-                    out.append((h.name, name, h.speed))
-        return out
-
     def toppled(self) -> list[str]:
         """Objects tilted more than 45° from their initial orientation."""
         out = []
@@ -158,6 +197,46 @@ class MujocoWorld(PeopleWorld):
             if float(np.dot(z_now, z_0)) < math.cos(math.radians(45.0)):
                 out.append(name)
         return out
+
+    def _arm_body(self, name: str) -> Body:
+        gs, parts, axis, half, r = self._capsules[name]
+        c = self.data.geom_xpos[gs]
+        ax = self.data.geom_xmat[gs].reshape(-1, 3, 3)[np.arange(len(gs)), :, axis]
+        a = (c - ax * half[:, None]).tolist()
+        b = (c + ax * half[:, None]).tolist()
+        return Body(parts, tuple(map(tuple, a)), tuple(map(tuple, b)), r)
+
+    def _gripped(self, name: str) -> str | None:
+        """The object both finger pads of ``name`` touch, if any (a grasp without the weld)."""
+        touched: dict[int, set[str]] = {}
+        geoms = self.data.contact.geom[:self.data.ncon]
+        for pad in self._pads[name]:
+            for g1, g2 in geoms[(geoms[:, 0] == pad) | (geoms[:, 1] == pad)]:
+                obj = self._object_geom.get(int(g2 if g1 == pad else g1))
+                if obj is not None:
+                    touched.setdefault(pad, set()).add(obj)
+        both = set.intersection(*(touched.get(p, set()) for p in self._pads[name]))
+        return min(both) if both else None
+
+    def truth(self) -> Truth:
+        """The ground truth now (:mod:`..truth`): each arm's collision geometry as capsules,
+        the people as :func:`~..bodies.person_body` around the mocap hand."""
+        robots = []
+        for r in self.spec.robots:
+            name = r.name
+            holding = self.held[name]
+            if holding is None and self._closed[name]:
+                holding = self._gripped(name)
+            robots.append(RobotTruth(name, self._arm_body(name),
+                                     self.scene.tcp_pose(self.data, name)[0].copy(),
+                                     self._tcp_speed[name], self._closed[name], holding))
+        people = tuple(
+            PersonTruth(h.name, h.inside,
+                        person_body(h.pos, h.start, self._table) if h.inside else None,
+                        np.array(h.pos), h.speed,
+                        hh[0] if (hh := self._hand_held[h.name]) is not None else None)
+            for h in self.humans)
+        return Truth(round(self.time, 9), tuple(robots), people, self.object_positions())
 
     # -- sensing -----------------------------------------------------------------------------
 
@@ -190,10 +269,17 @@ class MujocoWorld(PeopleWorld):
         """Advance the scripts; return each hand's (start, end) position for this tick."""
         moves = []
         objs = self._objects_for_script()
+        seen = []
+        for r in self.spec.robots:
+            holding = self.held[r.name]
+            if holding is None and self._closed[r.name]:
+                holding = self._gripped(r.name)
+            seen.append(RobotSeen(r.name, tuple(self.scene.tcp_pose(self.data, r.name)[0]),
+                                  self._closed[r.name], self._tcp_speed[r.name], holding))
         for human in self.humans:
             start = np.array(human.pos, dtype=float)
             before = dict(objs)
-            human.step(self.time, self.dt, decisions, objs)
+            human.step(self.time, self.dt, decisions, objs, seen)
             for name, p in objs.items():  # an object the person has just added
                 if before.get(name) is None and p is not None:
                     self.added.add(name)
@@ -360,6 +446,7 @@ class MujocoWorld(PeopleWorld):
         self.data.ctrl[self.scene.robots[name].actuator_ids] = np.clip(
             q_cmd, self._ctrl_lo, self._ctrl_hi)
         self.scene.set_gripper(self.data, name, 0.0 if closed else self._opening(st, yaw))
+        self._closed[name] = bool(closed)
         if not closed and self.held[name] is not None:
             self.scene.detach(self.data, name, self.held[name])
             self.held[name] = None
@@ -376,6 +463,7 @@ class MujocoWorld(PeopleWorld):
                 self.held[name] = st.object
 
     def step(self, decisions: Sequence[Decision]) -> None:
+        tcp0 = {r: self.scene.tcp_pose(self.data, r)[0].copy() for r in self.scene.robots}
         moves = self._humans_step(decisions)
         for d, r in zip(decisions, self.spec.robots):
             self._robot_step(d, r)
@@ -392,4 +480,10 @@ class MujocoWorld(PeopleWorld):
                     self.data.qvel[o.dof_adr:o.dof_adr + 3] = (p1 - p0) / self.dt
                     self.data.qvel[o.dof_adr + 3:o.dof_adr + 6] = 0.0
             mujoco.mj_step(self.model, self.data)
+        for human in self.humans:
+            self.scene.set_body(self.data, human.name,
+                                person_body(human.pos, human.start, self._table))
         self.time += self.dt
+        for r, p in tcp0.items():
+            self._tcp_speed[r] = float(np.linalg.norm(self.scene.tcp_pose(self.data, r)[0] - p)
+                                       ) / self.dt
