@@ -14,6 +14,7 @@ from reactask.specs import find_task  # noqa: E402
 from reactask.worlds.mujoco import (  # noqa: E402
     ArmIK, arm_mjcf, base_yaw_facing, build_scene, dh_forward, tilt_from_down, weld_name)
 from reactask.worlds.mujoco import arm as A  # noqa: E402
+from reactask.worlds.mujoco.scene import BODY_PARTS  # noqa: E402
 
 TASKS = ("stacking", "assembly", "packing")
 PHYS_DT = 0.002
@@ -150,14 +151,21 @@ def test_objects_are_free_bodies_at_their_spec_pose(scenes, task):
 def test_a_mocap_hand_per_human(scenes, task):
     sm = scenes[task]
     m = sm.model
-    assert m.nmocap == len(sm.spec.humans)
+    # the hand, and the drawn torso, upper arm and forearm (scene.BODY_PARTS)
+    assert m.nmocap == len(sm.spec.humans) * (1 + len(BODY_PARTS))
     d = sm.make_data()
     for h in sm.spec.humans:
         hi = sm.humans[h.name]
         assert m.body_mocapid[hi.body_id] == hi.mocap_id >= 0
         assert np.allclose(d.mocap_pos[hi.mocap_id], h.start)
         geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == hi.body_id]
-        assert len(geoms) == 2  # hand sphere + forearm capsule
+        assert len(geoms) == 1  # the hand sphere
+        assert set(hi.parts) == set(BODY_PARTS)
+        for part, mocap in hi.parts.items():
+            body = int(np.flatnonzero(m.body_mocapid == mocap)[0])
+            (g,) = [g for g in range(m.ngeom) if m.geom_bodyid[g] == body]
+            # drawn only: they collide with nothing
+            assert m.geom_contype[g] == 0 and m.geom_conaffinity[g] == 0, part
         obj = sm.objects[sm.spec.objects[0].name].geom_id
         for g in geoms:  # the hand can touch objects and robots
             assert m.geom_contype[g] & m.geom_conaffinity[obj] or \

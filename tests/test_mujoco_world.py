@@ -35,7 +35,8 @@ PHYSICS_DIFFERS = {
     # while A1 places c2. It leaves to reset once A1 has placed c2 (f1 = 0: its hold is no longer
     # needed), "A2 waits for A1 before leaving to reset" of Sec. V.B.3, where the kinematic arm,
     # there in time, is taken over by the hand ([1, 0, 0, 0] -> 3) before A1 has placed c2.
-    ("P-c", 0): {"agent": "A2", "subtask": 1, "features": [0, 0, 1, 0], "cut_phase": 3,
+    # (Cut 0, A2's first return to its fix, [1 1 0 0] -> 1, is the same in both worlds.)
+    ("P-c", 1): {"agent": "A2", "subtask": 1, "features": [0, 0, 1, 0], "cut_phase": 3,
                  "next_subtask": 2},
 }
 
@@ -70,6 +71,23 @@ def test_every_case_in_physics(name):
             assert not _takes(back, want), f"{name} cut {k} now matches: drop PHYSICS_DIFFERS"
             want = PHYSICS_DIFFERS[name, k]
         assert _takes(back, want), (want, back)
+
+
+def test_no_trigger_into_a_still_hand_is_an_unsafe_contact_in_physics():
+    """Issue 11's done-when in MuJoCo: the robot without the trigger drives its block into a
+    still hand; the run reports the contact (time, parts, reason) and is no success."""
+    from pathlib import Path
+
+    from reactask.eval.methods import engine_for
+
+    spec = find_task("stacking")
+    sc = find_scenario(Path(__file__).parent / "scenarios" / "still-hand.yaml")
+    r = run_episode(spec, sc, world=MujocoWorld(spec, sc), engine=engine_for(spec, "no_trigger"),
+                    max_time=40)
+    assert r.metrics["unsafe_contacts"] >= 1 and not r.success
+    hit = next(h for h in r.hazards if h["kind"] == "contact" and h["unsafe"])
+    assert hit["robot"] == "A1" and hit["robot_part"] == "gripper" and hit["tcp_speed"] > 0.1
+    assert hit["force_n"] > 0 and hit["limit_n"] >= 280
 
 
 def test_assembly_and_packing_complete_in_physics():

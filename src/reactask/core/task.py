@@ -93,6 +93,15 @@ def _number(path: str, value: Any) -> float:
     return v
 
 
+def _set_ranges(obj: Any, section: str, ranges: Mapping[str, tuple], parse: Any) -> None:
+    """Parse each field of a frozen parameter block named in ``ranges`` and refuse a value
+    outside its safe range (:func:`_in_range`)."""
+    for name, (lo, hi, lo_open, unit, why) in ranges.items():
+        v = parse(f"{section}.{name}", getattr(obj, name))
+        _in_range(f"{section}.{name}", v, lo, hi, lo_open, unit, why)
+        object.__setattr__(obj, name, v)
+
+
 def _in_range(path: str, value: float, lo: float, hi: float, lo_open: bool, unit: str,
               why: str) -> None:
     """Refuse a setting outside the range in which the fail-safe rules still hold."""
@@ -150,10 +159,7 @@ class Tolerances:
     contact: float = 0.06  # a human hand to an object (d_n^{ki}, f3, c(o)): hands are noisy
 
     def __post_init__(self) -> None:
-        for name, (lo, hi, lo_open, unit, why) in TOLERANCE_RANGES.items():
-            v = _positive(f"tolerances.{name}", getattr(self, name))
-            _in_range(f"tolerances.{name}", v, lo, hi, lo_open, unit, why)
-            object.__setattr__(self, name, v)
+        _set_ranges(self, "tolerances", TOLERANCE_RANGES, _positive)
 
 
 @dataclass(frozen=True)
@@ -185,10 +191,7 @@ class TriggerParams:
     stall_release: float = 2.0
 
     def __post_init__(self) -> None:
-        for name, (lo, hi, lo_open, unit, why) in TRIGGER_RANGES.items():
-            v = _positive(f"trigger.{name}", getattr(self, name))
-            _in_range(f"trigger.{name}", v, lo, hi, lo_open, unit, why)
-            object.__setattr__(self, name, v)
+        _set_ranges(self, "trigger", TRIGGER_RANGES, _positive)
         if self.speed_off > self.speed_on:
             raise SpecError("trigger.speed_off", "must not exceed trigger.speed_on")
         if self.tau_fast >= self.tau_slow:
@@ -237,10 +240,7 @@ class SafetyParams:
     robot_mass: float = 15.0  # kg: moving mass of one arm with its gripper (UR5e-class)
 
     def __post_init__(self) -> None:
-        for name, (lo, hi, lo_open, unit, why) in SAFETY_RANGES.items():
-            v = _number(f"safety.{name}", getattr(self, name))
-            _in_range(f"safety.{name}", v, lo, hi, lo_open, unit, why)
-            object.__setattr__(self, name, v)
+        _set_ranges(self, "safety", SAFETY_RANGES, _number)
 
 
 @dataclass(frozen=True)

@@ -168,11 +168,7 @@ class HazardMonitor:
         rparts = [r.body.parts[i] for i, _ in close]
         hparts = [p.body.parts[j] for _, j in close]  # type: ignore[union-attr]
         key = (r.name, p.name)
-        ev = self._contact.get(key)
-        if ev is None:
-            ev = self._resume(self._recent_contact, key, t)
-            if ev is not None:
-                self._contact[key] = ev
+        ev = self._current(self._contact, self._recent_contact, key, t)
         if ev is None:
             rp, hp = rparts[0], hparts[0]
             v_rel = r.tcp_speed + p.speed
@@ -237,8 +233,18 @@ class HazardMonitor:
                          f"it an object nor took one from it")
         self._recent_contact[key] = ev
 
+    @classmethod
+    def _current(cls, open_: dict, recent: dict, key: Any, t: float) -> Hazard | None:
+        """The open episode of ``key``, or one that ended just now (:meth:`_resume`), reopened."""
+        ev = open_.get(key)
+        if ev is None:
+            ev = cls._resume(recent, key, t)
+            if ev is not None:
+                open_[key] = ev
+        return ev
+
     @staticmethod
-    def _resume(recent: dict, key: tuple, t: float) -> Hazard | None:
+    def _resume(recent: dict, key: Any, t: float) -> Hazard | None:
         """The episode of ``key`` that ended less than :data:`MERGE_GAP` ago, reopened (a hand
         that flickers in and out of contact touches once)."""
         ev = recent.pop(key, None)
@@ -253,11 +259,7 @@ class HazardMonitor:
     def _ssm_tick(self, t: float, r: RobotTruth, p: PersonTruth, sep: float,
                   allowed: float) -> None:
         self.ssm_time += self.dt
-        ev = self._ssm.get(r.name)
-        if ev is None:
-            ev = self._resume(self._recent_ssm, r.name, t)
-            if ev is not None:
-                self._ssm[r.name] = ev
+        ev = self._current(self._ssm, self._recent_ssm, r.name, t)
         if ev is None:
             ev = Hazard("ssm", t, "faster than ISO/TS 15066 SSM allows at this separation",
                         robot=r.name, human=p.name,
@@ -301,11 +303,7 @@ class HazardMonitor:
                     now.add(key)
                     r, p = robots[rn], people[hn]
                     apart = math.dist(r.tcp, p.hand)
-                    ev = self._tug.get(key)
-                    if ev is None:
-                        ev = self._resume(self._recent_tug, key, t)
-                        if ev is not None:
-                            self._tug[key] = ev
+                    ev = self._current(self._tug, self._recent_tug, key, t)
                     if ev is None:
                         ev = Hazard("tug", t, "", robot=rn, human=hn, object=obj,
                                     unsafe=False, values={"apart0": apart})

@@ -13,7 +13,8 @@ paper's interaction cases (Sec. V.B):
     add        the person puts an object declared ``present: false`` on the table (S-(b), S-(d))
     hold       the person holds an object still: one just placed, while the robot leaves
                (S-(g)), or one a robot is coming to fix or hold, in its place (P-(c))
-    pass_by    the person's hand passes through the cell without touching anything
+    pass_by    the person's hand passes through the cell without touching anything (10 cm from
+               every object, and from every robot's body as it is when the person comes in)
 
 What is random: the kind (uniform over those the task allows), the robot, subtask and phase
 at which the person comes in, a delay of 0-1.5 s after it, the object (where there is a
@@ -50,6 +51,7 @@ from typing import Any
 import numpy as np
 
 from ..core.task import Pattern, TaskSpec
+from ..worlds.bodies import arm_body, segment_distance
 
 KINDS = ("take_over", "hand_over", "move_away", "add", "hold", "pass_by")
 
@@ -563,6 +565,7 @@ class _Draw:
         trig, delay, n = got
         win = self.nom.window(n)
         keep: list[Vec] = []
+        arms = []  # the robots' bodies as the person finds them (reactask.worlds.bodies)
         for f in win:
             for o, p in f.objects.items():
                 if p is None:
@@ -571,6 +574,8 @@ class _Draw:
                 for off in self.geo.obj[o].handles.values():
                     keep.append((p[0] + off[0], p[1] + off[1], p[2] + off[2]))
             keep.extend(f.ee.values())
+            for r, ee in f.ee.items():
+                arms.append(arm_body(self.geo.robot[r].base, ee))
         x0, x1, y0, y1 = self.geo.area
         start = tuple(self.human.start or (0.0, 0.8, 0.25))
         k = int(self.rng.integers(1, 4))
@@ -578,6 +583,9 @@ class _Draw:
         path = [start, *pts, start]
         for a, b in pairwise(path):
             if any(_seg_dist(q, a, b) < PATH_CLEARANCE for q in keep):
+                return None
+            if any(segment_distance(a, b, ca, cb) - cr < PATH_CLEARANCE
+                   for body in arms for ca, cb, cr in zip(body.a, body.b, body.r)):
                 return None
         return {
             "description": f"passes through the cell via {[_pt(p) for p in pts]} while "

@@ -1,0 +1,193 @@
+"""People who react like people (issue 11, item 2): what they see, after a reaction time, with
+bell-shaped reaches; patience when nobody comes; and the SSM baseline that watches them."""
+
+import math
+
+import numpy as np
+import pytest
+
+from reactask.core.engine import SSM_BODY, Engine, EngineOptions
+from reactask.core.ssm import protective_separation
+from reactask.core.types import Mode, Observation, Presence
+from reactask.eval.interventions import draw_intervention
+from reactask.eval.methods import engine_for
+from reactask.eval.runner import run_episode
+from reactask.specs import find_task
+from reactask.specs.scenario import scenario_from_data
+from reactask.worlds.human import RobotSeen, ScriptedHuman, minimum_jerk
+
+
+def test_minimum_jerk_profile_hand_worked():
+    # s(τ) = 10τ³ − 15τ⁴ + 6τ⁵: s(0) = 0, s(1/2) = 10/8 − 15/16 + 6/32 = 0.5, s(1) = 1; the
+    # speed s'(τ) = 30τ² − 60τ³ + 30τ⁴ peaks at τ = 1/2 with 30/4 − 60/8 + 30/16 = 1.875
+    assert minimum_jerk(0.0) == 0.0 and minimum_jerk(1.0) == pytest.approx(1.0)
+    assert minimum_jerk(0.5) == pytest.approx(0.5)
+    h = 1e-6
+    assert (minimum_jerk(0.5 + h) - minimum_jerk(0.5 - h)) / (2 * h) == pytest.approx(1.875)
+    assert minimum_jerk(-1.0) == 0.0 and minimum_jerk(2.0) == pytest.approx(1.0)
+
+
+def _person(steps, motion="constant", speed=0.4):
+    spec = find_task("stacking")
+    sc = scenario_from_data({"name": "p", "task": "stacking", "motion": motion,
+                             "speed": speed, "steps": steps})
+    return spec, ScriptedHuman(spec, spec.humans[0], sc)
+
+
+def _objects(spec):
+    return {o.name: list(o.position) if o.present else None for o in spec.objects}
+
+
+def test_a_minimum_jerk_reach_is_bell_shaped_and_peaks_at_its_speed():
+    spec, h = _person([{"actions": ["enter", {"move": [0.0, 0.2, 0.1]}]}],
+                      motion="minimum_jerk", speed=1.0)
+    objs = _objects(spec)
+    speeds, t = [], 0.0
+    while not h.done and len(speeds) < 400 and h.k < 1:
+        h.step(t, 0.01, (), objs)
+        speeds.append(h.speed)
+        t += 0.01
+    speeds = [v for v in speeds if v > 0]
+    assert max(speeds) == pytest.approx(1.0, rel=0.02)
+    k = speeds.index(max(speeds))
+    assert speeds[0] < 0.1 and speeds[-1] < 0.1  # slow at both ends ...
+    assert 0.35 < k / len(speeds) < 0.65  # ... fastest in the middle
+    assert h.pos == pytest.approx([0.0, 0.2, 0.1])
+
+
+def test_a_person_reacts_to_what_they_see_after_their_reaction_time():
+    steps = [{"actions": ["enter", {"move": "O1"}, {"grasp": "O1"}]},
+             {"when": {"sees": {"gripper_on": "O1"}, "reaction": 0.3},
+              "actions": ["release", "exit"]}]
+    spec, h = _person(steps)
+    objs = _objects(spec)
+    o1 = objs["O1"]
+    far = RobotSeen("A1", (0.0, -0.12, 0.3), True, 0.0, None)
+    on = RobotSeen("A1", tuple(o1), True, 0.0, None)
+    t = 0.0
+    for _ in range(200):  # reach O1 and take it; the gripper is far: nothing to react to
+        h.step(t, 0.01, (), objs, [far])
+        t += 0.01
+    assert h.held is not None and h.held[0] == "O1"
+    seen_at = t
+    while h.held is not None and t < seen_at + 2:
+        h.step(t, 0.01, (), objs, [on])
+        t += 0.01
+    assert t - seen_at == pytest.approx(0.3 + 0.01, abs=0.011)
+    # an open gripper at the object is not "on" it; a world that shows nothing never triggers
+    spec, h2 = _person(steps)
+    objs2, t = _objects(spec), 0.0
+    for _ in range(400):
+        h2.step(t, 0.01, (), objs2, [on._replace(closed=False)])
+        t += 0.01
+    assert h2.held is not None
+    for _ in range(100):
+        h2.step(t, 0.01, (), objs2, None)
+        t += 0.01
+    assert h2.held is not None
+
+
+def test_patience_runs_out_and_the_person_does_what_a_person_then_does():
+    steps = [{"actions": ["enter", {"move": "O1"}, {"grasp": "O1"}]},
+             {"when": {"sees": {"gripper_on": "O1"}}, "actions": ["release", "exit"],
+              "patience": 1.0, "otherwise": [{"move": "A1.1.target"}, "release", "exit"]}]
+    spec, h = _person(steps)
+    objs, t = _objects(spec), 0.0
+    while not h.done and t < 20:
+        h.step(t, 0.01, (), objs, [])
+        if h.held is not None:
+            o, off = h.held
+            objs[o] = [h.pos[i] + off[i] for i in range(3)]
+        t += 0.01
+    assert h.done
+    assert any(a == "patience" for _, _, a in h.log)
+    tgt = find_task("stacking").robots[0].subtasks[0].target
+    assert math.dist(objs["O1"], tgt) < 0.01
+
+
+def test_stop_on_human_completes_a_hand_over_with_a_patient_person():
+    """The deadlock of the old scripts (the person waits for a robot stopped by definition) is
+    gone: the person's patience runs out, they put the object at its target and leave."""
+    spec = find_task("stacking")
+    for s in range(100):
+        kind, data = draw_intervention(spec, np.random.default_rng([7, s]), kind="hand_over")
+        break
+    sc = scenario_from_data(dict(data, name="ho"))
+    r = run_episode(spec, sc, engine=engine_for(spec, "stop_on_human"), max_time=120)
+    assert r.completed, r.failure
+    m = run_episode(spec, sc, engine=engine_for(spec, "method"), max_time=120)
+    assert m.completed and m.sim_time < r.sim_time  # slowly
+
+
+# -- the ssm baseline -----------------------------------------------------------------------
+
+
+def _obs(engine, t, hand, presence=Presence.TRACKED):
+    m = engine.model
+    pos = np.full((len(m.entities), 3), np.nan)
+    valid = np.ones(len(m.entities), dtype=bool)
+    spec = engine.spec
+    for k, r in enumerate(spec.robots):
+        pos[k] = r.home
+    for idx, o in zip(m.object_idx, spec.objects):
+        if o.present:
+            pos[idx] = o.position
+        else:
+            valid[idx] = False
+    for idx in m.human_idx:
+        if hand is None:
+            valid[idx] = False
+        else:
+            pos[idx] = hand
+    return Observation(time=t, positions=pos, valid=valid,
+                       humans=(presence,) * len(m.human_idx))
+
+
+def _run(engine, hand, ticks=80, t0=0.0, presence=Presence.TRACKED):
+    d = None
+    for n in range(ticks):
+        d = engine.step(_obs(engine, round(t0 + (n + 1) * 0.01, 6), hand, presence))
+    return d
+
+
+def test_ssm_stops_a_robot_for_a_still_hand_within_the_protective_distance_only():
+    spec = find_task("stacking")
+    home = spec.robots[0].home
+    base = spec.robots[0].base
+    # S_p at the robot's speed for a still, tracked hand (the measurement floor): 0.1 m/s
+    s_p = protective_separation(spec.safety.human_speed_floor, spec.robots[0].speed, spec.safety)
+    # a hand straight above home, farther than S_p + the bodies' allowance: no stop
+    far = (home[0], home[1], home[2] + SSM_BODY + s_p + 0.1)
+    e = Engine(spec, EngineOptions(trigger="ssm", cut_points=False))
+    d = _run(e, far)
+    assert d.decisions[0].mode is Mode.AM
+    near = (home[0], home[1], home[2] + SSM_BODY + s_p - 0.02)
+    d = _run(e, near, t0=0.8)
+    assert d.decisions[0].mode is Mode.HM and d.decisions[0].reason == "separation"
+    # just past S_p is not enough to start again (hysteresis), well past it is
+    d = _run(e, (home[0], home[1], home[2] + SSM_BODY + s_p + 0.02), t0=1.6)
+    assert d.decisions[0].mode is Mode.HM
+    d = _run(e, far, t0=2.4)
+    assert d.decisions[0].mode is Mode.AM
+    assert base is not None
+
+
+def test_ssm_stops_every_robot_for_an_unknown_person_and_the_method_does_not_for_a_still_one():
+    spec = find_task("stacking")
+    e = Engine(spec, EngineOptions(trigger="ssm", cut_points=False))
+    _run(e, (0.0, 0.8, 0.3))
+    d = _run(e, (0.0, 0.8, 0.3), t0=0.8, presence=Presence.UNKNOWN)
+    assert all(x.mode is Mode.HM for x in d.decisions)
+    home = spec.robots[0].home
+    still = (home[0], home[1], home[2] + 0.12)  # within S_p: ssm stops, the paper's method not
+    m = Engine(spec)
+    assert _run(m, still).decisions[0].mode is Mode.AM
+    s = Engine(spec, EngineOptions(trigger="ssm", cut_points=False))
+    assert _run(s, still).decisions[0].mode is Mode.HM
+
+
+def test_the_ssm_tests_fail_without_the_rule(monkeypatch):
+    """Mutation check: an ssm trigger that never stops fails the test above."""
+    monkeypatch.setattr(Engine, "_ssm_step", lambda self, P, unknown: None)
+    with pytest.raises(AssertionError):
+        test_ssm_stops_a_robot_for_a_still_hand_within_the_protective_distance_only()
