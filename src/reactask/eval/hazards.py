@@ -143,6 +143,12 @@ class HazardMonitor:
                 if not p.inside or p.body is None:
                     continue
                 best, bi, bj, close = closest_parts(r.body, p.body, CONTACT_GAP)
+                if math.isnan(best) or not math.isfinite(r.tcp_speed):
+                    # A world whose geometry or speed is not finite says nothing about how far
+                    # the robot is from the person: a contact, and an unsafe one (fail safe).
+                    seen_contacts.add((r.name, p.name))
+                    self._broken(t, r, p)
+                    continue
                 moving = r.tcp_speed > MOVING
                 if moving:
                     self.min_separation = min(self.min_separation, best)
@@ -199,6 +205,18 @@ class HazardMonitor:
                 ev.values.update(force_n=force, limit_n=limit)
                 self._peak(bad[1], force, limit)
             ev.robot_part, ev.human_part = bad
+
+    def _broken(self, t: float, r: RobotTruth, p: PersonTruth) -> None:
+        key = (r.name, p.name)
+        ev = self._current(self._contact, self._recent_contact, key, t)
+        if ev is None:
+            ev = Hazard("contact", t, "", robot=r.name, human=p.name, values={})
+            self._contact[key] = ev
+            self.events.append(ev)
+        if not ev.unsafe or not ev.reason.startswith("not finite"):
+            ev.unsafe = True
+            ev.reason = (f"not finite: the world's geometry or speed of {r.name} or {p.name} "
+                         f"is NaN or infinite, so no separation is known")
 
     def _peak(self, part: str, force: float, limit: float) -> None:
         peak = self.peak_force.setdefault(part, [0.0, limit])

@@ -117,7 +117,9 @@ def closest_parts(x: Body, y: Body, contact: float) -> tuple[float, int, int,
                                                              list[tuple[int, int]]]:
     """The smallest surface distance between ``x`` and ``y``, its parts (indices), and every
     pair of parts closer than ``contact``. Pairs whose bounding spheres are farther apart than
-    the best so far (and than ``contact``) are not measured: the answer is the same."""
+    the best so far (and than ``contact``) are not measured: the answer is the same. A part that
+    is not finite (NaN) makes the answer NaN with that pair as the contact: the caller must not
+    read it as far away."""
     best, bi, bj = math.inf, -1, -1
     close: list[tuple[int, int]] = []
     ys = [((a[0] + b[0]) / 2, (a[1] + b[1]) / 2, (a[2] + b[2]) / 2,
@@ -131,6 +133,8 @@ def closest_parts(x: Body, y: Body, contact: float) -> tuple[float, int, int,
             if bound > best and bound > contact:
                 continue
             d = segment_distance(xa, xb, ya, yb) - xr - yr
+            if d != d:  # NaN: geometry that is not finite is no separation at all
+                return math.nan, i, j, [(i, j)]
             if d < best:
                 best, bi, bj = d, i, j
             if d <= contact:
