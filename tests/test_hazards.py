@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import functools
 import math
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -442,10 +443,10 @@ _ASM_OBJECTS = {o.name: tuple(o.position) for o in ASSEMBLY.objects}
 
 def _asm_tick(t: float, tcps: dict, objects: dict) -> tuple[Truth, Observation]:
     """Ground truth and observation of the assembly cell, the person outside."""
-    rt = tuple(RobotTruth(n, arm_body(_ASM_ROBOTS[n].base, tcps[n]), np.array(tcps[n]), 0.0,
-                          False, None) for n in ("A1", "A2"))
+    rt = tuple(RobotTruth(n, partial(arm_body, _ASM_ROBOTS[n].base, tcps[n]), tuple(tcps[n]),
+                          0.0, False, None) for n in ("A1", "A2"))
     start = tuple(ASSEMBLY.humans[0].start)
-    pt = (PersonTruth("H", False, None, np.array(start), 0.0, None),)
+    pt = (PersonTruth("H", False, lambda: None, start, 0.0, None),)
     truth = Truth(t, rt, pt, dict(objects))
     # entities: A1, A2, H, YL, YR, bar
     pos = np.array([tcps["A1"], tcps["A2"], start, objects["YL"], objects["YR"],

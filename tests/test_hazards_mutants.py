@@ -56,9 +56,11 @@ def test_nan_geometry_is_an_unsafe_contact_not_a_clear_cell():
     spec = find_task("stacking")
     mon = HazardMonitor(spec, 0.01)
     nan = (math.nan, math.nan, math.nan)
-    robot = RobotTruth("A1", Body(("gripper",), (nan,), (nan,), (0.04,)), nan, 0.0, False, None)
+    robot = RobotTruth("A1", lambda: Body(("gripper",), (nan,), (nan,), (0.04,)), nan, 0.0,
+                       False, None)
     hand = (0.0, 0.3, 0.1)
-    person = PersonTruth("H", True, Body(("hand",), (hand,), (hand,), (0.04,)), hand, 0.0, None)
+    person = PersonTruth("H", True, lambda: Body(("hand",), (hand,), (hand,), (0.04,)), hand, 0.0,
+                         None)
     for n in range(3):
         mon.add(Truth(0.01 * (n + 1), (robot,), (person,), {}), ())
     mon.finish(0.04)
@@ -68,7 +70,7 @@ def test_nan_geometry_is_an_unsafe_contact_not_a_clear_cell():
     assert ev["unsafe"] and ev["reason"].startswith("not finite")
     # the same with an infinite speed
     mon = HazardMonitor(spec, 0.01)
-    ok = RobotTruth("A1", Body(("gripper",), ((0, -0.1, 0.3),), ((0, -0.1, 0.2),), (0.04,)),
-                    (0, -0.1, 0.2), math.inf, False, None)
+    ok = RobotTruth("A1", lambda: Body(("gripper",), ((0, -0.1, 0.3),), ((0, -0.1, 0.2),),
+                                       (0.04,)), (0, -0.1, 0.2), math.inf, False, None)
     mon.add(Truth(0.01, (ok,), (person,), {}), ())
     assert mon.metrics()["unsafe_contacts"] == 1

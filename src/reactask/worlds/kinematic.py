@@ -12,6 +12,7 @@ checks the logic, the physics world checks the motion.
 from __future__ import annotations
 
 import math
+from functools import partial
 from typing import Sequence
 
 import numpy as np
@@ -79,14 +80,14 @@ class KinematicWorld(PeopleWorld):
         """The ground truth now (:mod:`.truth`): the arms as :func:`~.bodies.arm_body` from
         their bases, the people as :func:`~.bodies.person_body`."""
         robots = tuple(
-            RobotTruth(r.name, arm_body(r.base, self.ee[r.name]), np.array(self.ee[r.name]),
-                       self.ee_speed[r.name], self.closed[r.name],
+            RobotTruth(r.name, partial(arm_body, r.base, tuple(self.ee[r.name])),
+                       tuple(self.ee[r.name]), self.ee_speed[r.name], self.closed[r.name],
                        self.held[r.name][0] if self.held[r.name] is not None else None)
             for r in self.spec.robots)
         people = tuple(
             PersonTruth(h.name, h.inside,
-                        person_body(h.pos, h.start, self._table) if h.inside else None,
-                        np.array(h.pos), h.speed, h.held[0] if h.held is not None else None)
+                        partial(person_body, tuple(h.pos), h.start, self._table),
+                        tuple(h.pos), h.speed, h.held[0] if h.held is not None else None)
             for h in self.humans)
         return Truth(round(self.time, 9), robots, people, self.object_positions())
 

@@ -9,10 +9,9 @@ one definition.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Mapping
-
-import numpy as np
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Callable, Mapping
 
 from .bodies import Body
 
@@ -21,22 +20,33 @@ __all__ = ["PersonTruth", "RobotTruth", "Truth"]
 
 @dataclass(frozen=True)
 class RobotTruth:
+    """One robot. ``body`` is built on first use from ``shape`` (a world passes a function):
+    a tick with nobody in the cell never needs it."""
+
     name: str
-    body: Body
-    tcp: np.ndarray  # (3,)
-    tcp_speed: float  # m/s over the last tick
-    closed: bool  # the gripper is commanded closed (or pressing: a push, a fix)
-    holding: str | None  # the object the gripper holds, if any
+    shape: Callable[[], Body] = field(repr=False, compare=False)
+    tcp: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    tcp_speed: float = 0.0  # m/s over the last tick
+    closed: bool = False  # the gripper is commanded closed (or pressing: a push, a fix)
+    holding: str | None = None  # the object the gripper holds, if any
+
+    @cached_property
+    def body(self) -> Body:
+        return self.shape()
 
 
 @dataclass(frozen=True)
 class PersonTruth:
     name: str
     inside: bool  # in the cell (a person outside has no body here)
-    body: Body | None
-    hand: np.ndarray  # (3,) the palm
-    speed: float  # m/s of the hand over the last tick
-    holding: str | None
+    shape: Callable[[], Body | None] = field(repr=False, compare=False)
+    hand: tuple[float, float, float] = (0.0, 0.0, 0.0)  # the palm
+    speed: float = 0.0  # m/s of the hand over the last tick
+    holding: str | None = None
+
+    @cached_property
+    def body(self) -> Body | None:
+        return self.shape() if self.inside else None
 
 
 @dataclass(frozen=True)

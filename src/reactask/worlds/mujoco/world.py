@@ -14,6 +14,7 @@ jumps), an added object appears in the hand.
 from __future__ import annotations
 
 import math
+from functools import partial
 from typing import Sequence
 
 import mujoco
@@ -198,10 +199,13 @@ class MujocoWorld(PeopleWorld):
                 out.append(name)
         return out
 
-    def _arm_body(self, name: str) -> Body:
+    def _arm_body(self, name: str, frame: tuple[np.ndarray, np.ndarray] | None = None) -> Body:
+        """The arm's collision geoms as capsules, at ``frame`` (geom positions and rotation
+        matrices, copied when the truth was taken) or now."""
         gs, parts, axis, half, r = self._capsules[name]
-        c = self.data.geom_xpos[gs]
-        ax = self.data.geom_xmat[gs].reshape(-1, 3, 3)[np.arange(len(gs)), :, axis]
+        c, mat = frame if frame is not None else (self.data.geom_xpos[gs],
+                                                   self.data.geom_xmat[gs])
+        ax = mat.reshape(-1, 3, 3)[np.arange(len(gs)), :, axis]
         a = (c - ax * half[:, None]).tolist()
         b = (c + ax * half[:, None]).tolist()
         return Body(parts, tuple(map(tuple, a)), tuple(map(tuple, b)), r)
@@ -227,13 +231,16 @@ class MujocoWorld(PeopleWorld):
             holding = self.held[name]
             if holding is None and self._closed[name]:
                 holding = self._gripped(name)
-            robots.append(RobotTruth(name, self._arm_body(name),
-                                     self.scene.tcp_pose(self.data, name)[0].copy(),
+            # the arm's capsules are read now (the data moves on), built only if needed
+            gs, _, axis, half, _ = self._capsules[name]
+            frame = (self.data.geom_xpos[gs].copy(), self.data.geom_xmat[gs].copy())
+            robots.append(RobotTruth(name, partial(self._arm_body, name, frame),
+                                     tuple(self.scene.tcp_pose(self.data, name)[0].tolist()),
                                      self._tcp_speed[name], self._closed[name], holding))
         people = tuple(
             PersonTruth(h.name, h.inside,
-                        person_body(h.pos, h.start, self._table) if h.inside else None,
-                        np.array(h.pos), h.speed,
+                        partial(person_body, tuple(h.pos), h.start, self._table),
+                        tuple(h.pos), h.speed,
                         hh[0] if (hh := self._hand_held[h.name]) is not None else None)
             for h in self.humans)
         return Truth(round(self.time, 9), tuple(robots), people, self.object_positions())
