@@ -197,7 +197,8 @@ def _tables_section(tables: Mapping[str, Any] | None, why: str | None) -> str:
     order = [t for t in TABLE_TITLES if any(r.get("table") == t for r in rows)]
     order += sorted({str(r.get("table")) for r in rows} - set(order))
     headers = ["case", "f observed", "f paper", "diag Ω_H^1", "diag Ω_H^2", "diag Ω_H^3",
-               "j* observed (Ω_H^1, Ω_H^2, Ω_H^3)", "j* paper", "match"]
+               "j* observed (Ω_H^1, Ω_H^2, Ω_H^3)", "j* paper", "match",
+               "the robot's other cut-points (f/j* at t)"]
     for t in order:
         parts.append(f"<h3>{_e(TABLE_TITLES.get(t, f'Table {t}'))}</h3>")
         body = []
@@ -215,6 +216,8 @@ def _tables_section(tables: Mapping[str, Any] | None, why: str | None) -> str:
                 _cell(r.get("phases")),
                 _cell(paper.get("phases")),
                 _mark(r.get("matches_paper"), r.get("same_cut")),
+                _cell("; ".join(f"{o.get('features')}/{o.get('cut_phase')} at {o.get('time')} s"
+                                for o in r.get("other_switches") or []) or None),
             ])
         parts.append(_table(headers, body))
     return "\n".join(parts)
