@@ -335,8 +335,11 @@ def test_person_body_by_hand():
 
 def test_arm_body_reaches_the_tcp():
     b = arm_body(STACKING.robots[0].base, (0.0, 0.1, 0.05))
-    assert b.parts == ("base", "upper_arm", "forearm", "wrist", "gripper")
-    assert b.b[-1] == (0.0, 0.1, 0.05)  # the gripper ends at the TCP
+    assert b.parts == ("base", "upper_arm", "forearm", "wrist", "gripper", "gripper")
+    # the housing, then the fingers, which reach just past the TCP (the pads' lower edge)
+    assert b.a[-1] == pytest.approx((0.0, 0.1, 0.10)) and b.b[-1] == pytest.approx(
+        (0.0, 0.1, 0.042))
+    assert b.r[-1] < b.r[-2]  # the fingers are narrower than the housing
     assert math.dist(b.a[1], b.b[1]) == pytest.approx(0.425, abs=1e-6)  # UR5e a2
     assert math.dist(b.a[2], b.b[2]) == pytest.approx(0.3922, abs=1e-6)  # UR5e a3
 

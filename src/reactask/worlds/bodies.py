@@ -41,9 +41,11 @@ R_TORSO, R_UPPER, R_FORE, R_HAND = 0.15, 0.045, 0.033, 0.04
 ARM_D1, ARM_A2, ARM_A3 = 0.1625, 0.425, 0.3922
 WRIST_DROP = 0.33  # wrist_1 centre above the TCP with the tool pointing down (D5 + D6 + TCP)
 GRIPPER_LEN = 0.13  # flange to TCP
-# the MuJoCo arm's collision radii; the gripper's half-depth across its fingers' travel is 3 cm, its
-# half-width along it 6.8 cm: 4 cm is their middle
+# the MuJoCo arm's collision radii; the gripper's housing is 3 cm deep across its fingers' travel
+# and 6.8 cm wide along it (4 cm is their middle); the fingers below it, 5 cm long, close on an
+# object of a few cm with 2.2 cm wide pads (2.5 cm)
 R_BASE, R_LINK, R_FORELINK, R_WRIST, R_GRIPPER = 0.075, 0.054, 0.04, 0.045, 0.04
+R_FINGERS, FINGER_LEN, PAD_BELOW = 0.025, 0.05, 0.008
 
 
 Vec = tuple[float, float, float]
@@ -250,12 +252,16 @@ def arm_body(base: Sequence[float] | None, tcp: Sequence[float]) -> Body:
     Without a base only the wrist and the gripper are known."""
     t = (float(tcp[0]), float(tcp[1]), float(tcp[2]))
     flange = (t[0], t[1], t[2] + GRIPPER_LEN)
+    roots = (t[0], t[1], t[2] + FINGER_LEN)
+    tips = (t[0], t[1], t[2] - PAD_BELOW)
     wrist = (t[0], t[1], t[2] + WRIST_DROP)
+    # the housing (flange to the finger roots) and the fingers: both are the gripper
+    grip = (("wrist", wrist, flange, R_WRIST), ("gripper", flange, roots, R_GRIPPER),
+            ("gripper", roots, tips, R_FINGERS))
     if base is None:
-        return Body(("wrist", "gripper"), (wrist, flange), (flange, t), (R_WRIST, R_GRIPPER))
+        return Body.of(grip)
     b = (float(base[0]), float(base[1]), float(base[2]))
     shoulder = (b[0], b[1], b[2] + ARM_D1)
     elbow, reach = _elbow(shoulder, wrist, ARM_A2, ARM_A3, (0.0, 0.0, 1.0))
-    return Body(("base", "upper_arm", "forearm", "wrist", "gripper"),
-                (b, shoulder, elbow, reach, flange), (shoulder, elbow, reach, flange, t),
-                (R_BASE, R_LINK, R_FORELINK, R_WRIST, R_GRIPPER))
+    return Body.of((("base", b, shoulder, R_BASE), ("upper_arm", shoulder, elbow, R_LINK),
+                    ("forearm", elbow, reach, R_FORELINK)) + grip)
