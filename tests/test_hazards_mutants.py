@@ -74,3 +74,25 @@ def test_nan_geometry_is_an_unsafe_contact_not_a_clear_cell():
                                        (0.04,)), (0, -0.1, 0.2), math.inf, False, None)
     mon.add(Truth(0.01, (ok,), (person,), {}), ())
     assert mon.metrics()["unsafe_contacts"] == 1
+
+
+class _NoTruth:
+    """A world that gives no ground truth (a user's own, say)."""
+
+    def __init__(self, world):
+        self._w = world
+
+    def __getattr__(self, name):
+        if name == "truth":
+            raise AttributeError(name)
+        return getattr(self._w, name)
+
+
+def test_a_world_without_ground_truth_is_never_a_success():
+    from reactask.worlds.kinematic import KinematicWorld
+
+    spec = find_task("stacking")
+    r = run_episode(spec, world=_NoTruth(KinematicWorld(spec)))
+    assert r.completed and not r.success
+    assert "hazards not measured" in r.failure
+    assert r.metrics["unsafe_contacts"] is None  # not measured, not "none"

@@ -151,10 +151,11 @@ def episode_metrics(spec: TaskSpec, result: "RunResult", hazards: HazardMonitor 
     return {
         "success": result.success,
         "completed": result.completed,
-        **{k: h.get(k, 0) for k in HAZARD_COUNTS},
-        "human_robot_contacts": h.get("human_robot_contacts", 0),
+        # None: not measured (a world without ground truth), never "none found"
+        **{k: h.get(k) for k in HAZARD_COUNTS},
+        "human_robot_contacts": h.get("human_robot_contacts"),
         "min_separation": h.get("min_separation"),
-        "ssm_violation_time": h.get("ssm_violation_time", 0.0),
+        "ssm_violation_time": h.get("ssm_violation_time"),
         "peak_contact_force": h.get("peak_contact_force", {}),
         "dropped_objects": len(dropped),
         "toppled_objects": len(toppled),
@@ -220,7 +221,12 @@ def run_episode(spec: TaskSpec, scenario: Scenario | None = None, *, dt: float =
                    + (f"robots still busy {busy}; " if busy else "")
                    + ("" if world.script_done else "the scripted person has not finished"))
     completed = success
-    if hazards is not None:
+    if hazards is None:
+        # A world without ground truth cannot show that the run was safe: no success (fail safe).
+        success = False
+        failure = ("completed, but " if completed else failure.rstrip("; ") + "; ") + \
+            "hazards not measured (the world has no truth())"
+    else:
         hazards.finish(t)
         counts = hazards.metrics()
         bad = [f"{counts[k]} {k.replace('_', ' ')}" for k in HAZARD_COUNTS if counts[k]]
