@@ -72,7 +72,7 @@ def test_run_json_schema():
     p = cli("run", "stacking", "--scenario", "S-c", "--json", ok=False)
     d = json.loads(p.stdout)
     assert d["task"] == "stacking" and d["scenario"] == "S-c" and d["completed"] is True
-    # S-(c) completes with the person's forearm on the stopped gripper as they take O2 over:
+    # S-(c) completes with the person's hand on the stopped gripper as they take O2 over:
     # an unsafe contact by the strict definition, exit status 3 (completed, with hazards).
     assert d["success"] is False and p.returncode == 3
     assert d["metrics"]["unsafe_contacts"] == 1
@@ -80,7 +80,7 @@ def test_run_json_schema():
     assert set(h) >= {"kind", "time", "end", "robot", "human", "robot_part", "human_part",
                       "reason", "tcp_speed", "force_n", "limit_n"}
     assert (h["kind"], h["robot"], h["robot_part"], h["human_part"]) == (
-        "contact", "A1", "gripper", "forearm")
+        "contact", "A1", "gripper", "hand")
     assert d["sim_time"] > 0
     seg = d["timeline"][0]
     assert set(seg) == {"agent", "subtask", "phase", "mode", "start", "end"}
@@ -160,7 +160,7 @@ def test_run_and_montecarlo_refuse_an_unknown_method():
                  ("montecarlo", "stacking", "-n", "1", "--methods", "method,nope")):
         p = cli(*args, ok=False)
         assert p.returncode == 1 and "Traceback" not in p.stderr
-        assert "unknown method 'nope'; methods are method, stop_on_human" in p.stderr
+        assert "unknown method 'nope'; methods are method, paper, stop_on_human" in p.stderr
 
 
 def test_montecarlo_runs_the_methods_it_is_given():

@@ -64,8 +64,8 @@ def test_tables_list_the_other_switches_of_a_row():
     data = paper_tables(cases=["P-c"])
     row = next(r for r in data["rows"] if r["case"] == "P-(c)-1-A2")
     assert row["nth"] == 1 and row["features"] == [1, 1, 0, 0]  # the first, not the last
-    assert [o["features"] for o in row["other_switches"]] == [[1, 0, 0, 0]]
-    assert "(also: [1 0 0 0]/3" in format_tables(data)
+    assert [o["features"] for o in row["other_switches"]] == [[1, 1, 1, 0]]
+    assert "(also: [1 1 1 0]/1" in format_tables(data)
 
 
 def test_pick_counts_from_either_end():
@@ -114,10 +114,12 @@ def test_the_method_side_of_every_ablation_completes(kin_ablations):
                 assert side["success"] == (side["completed"] and side["safe"]), (name, v)
 
 
-def test_without_collaboration_vectors_the_packing_case_stalls(kin_ablations):
+def test_without_collaboration_vectors_the_packing_case_cuts_elsewhere(kin_ablations):
+    """Without r̄, A2's cut-points in P-(c) differ from the method's. Until N22 the case then
+    stalled (A2 let c1 go before A1 had placed c2); with speed and separation monitoring A2
+    stops short of the person's hand at c1 and is there to press it when they leave, so in the
+    kinematic world it completes (measured; the README's ablation table)."""
     side = kin_ablations["collaboration"]["without"]
-    assert not side["completed"] and side["stuck"]
-    # ... because A2 lets c1 go before A1 has placed c2: f1 = 0 at its first cut
     assert side["cuts"] != kin_ablations["collaboration"]["with"]["cuts"]
 
 
@@ -169,56 +171,13 @@ def test_no_trigger_never_stops_and_presence_stops_for_a_still_person():
     assert all(s.features is None for s in r.mode_switches)
 
 
-# -- N16: out-of-order redo --------------------------------------------------------------------
-
-_MOVE_AWAY = {
-    # YL taken off the bar once A2 is past its placement: A1 re-places it, then waited forever
-    # in its leave for A2 to be home again
-    "assembly": {"when": {"agent": "A2", "subtask": 2, "phase": "approach"},
-                 "actions": ["enter", {"move": "YL"}, {"grasp": "YL"}, {"move": [-0.10, 0.0, 0.08]},
-                             {"move": [-0.30, 0.22, 0.08]}, {"move": [-0.30, 0.22, 0.0165]},
-                             "release", "exit"]},
-    # c1 taken out of the box after A2 had fixed it: A1 re-places c1 and holds it for A2, who
-    # waited at c2 for A1
-    "packing": {"when": {"agent": "A2", "subtask": 2, "phase": "approach"},
-                "actions": ["enter", {"move": "c1"}, {"grasp": "c1"}, {"move": [0.0, 0.02, 0.07]},
-                            {"move": [-0.34, 0.24, 0.07]}, {"move": [-0.34, 0.24, 0.01]},
-                            "release", "exit"]},
-}
-
-
-@pytest.mark.parametrize("task", sorted(_MOVE_AWAY))
-def test_out_of_order_redo_does_not_deadlock(task):
-    from reactask.specs.scenario import scenario_from_data
-
-    sc = scenario_from_data({"name": f"move-away-{task}", "task": task,
-                             "steps": [_MOVE_AWAY[task]]})
-    spec = find_task(task)
-    r = run_episode(spec, sc, max_time=90)
-    assert r.completed, r.failure
-    # Packing is mended by the re-opened fix alone (A2 comes back to c1); assembly's wait is a
-    # leave gate on A2 being home, which only the stall release ends: without it (a release
-    # time longer than the run) it deadlocks. The release lets a robot begin a phase its
-    # condition forbids, and the evaluation says so (issue 12 is to remove it).
-    if task == "assembly":
-        assert r.metrics["order_violations"] >= 1 and not r.success
-    import dataclasses
-
-    slow = dataclasses.replace(spec, trigger=dataclasses.replace(spec.trigger,
-                                                                 stall_release=1000.0))
-    r2 = run_episode(slow, sc, max_time=60)
-    if task == "assembly":
-        assert not r2.completed and r2.metrics["stuck"]
-    else:
-        assert r2.completed
-
-
-def test_stall_release_never_fires_in_the_cases():
-    """In the nominal flow of every task and case some robot is always moving: the release
-    must never be what finishes a shipped case — except A-(c) as the paper tells it (N19): YR
-    moved off the bar after A1 let go of it is an out-of-order redo (N16), and only the release
-    ends the wait; the evaluation reports the phase it begins against r̄ (issue 12 removes the
-    release)."""
+def test_the_deadlock_redo_never_fires_in_the_cases_but_a_c():
+    """In the nominal flow of every task and case some robot is always moving: the deadlock
+    detection (N16, N22) must never be what finishes a shipped case — except A-(c) as the paper
+    tells it (N19): YR moved off the bar after A1 let go of it is an out-of-order redo; A2's
+    start gate waits on A1's hold of the bar, which A1 does again (the paper's "A1 comes back
+    to hold the bar"), within the spec: no order violation. The out-of-order redos of the
+    Monte-Carlo: tests/test_physical_safety.py."""
     import dataclasses
 
     sc = find_scenario("A-c")
@@ -226,7 +185,7 @@ def test_stall_release_never_fires_in_the_cases():
     never = dataclasses.replace(spec, trigger=dataclasses.replace(spec.trigger,
                                                                   stall_release=1000.0))
     a = run_episode(spec, sc, max_time=120)
-    assert a.completed and a.metrics["order_violations"] >= 1
+    assert a.completed and a.metrics["order_violations"] == 0
     assert not run_episode(never, sc, max_time=60).completed
     for name in scenario_names():
         if name == "A-c":

@@ -91,7 +91,15 @@ def mutant_engine(module: str, old: str, new: str) -> type:
     engine = _exec("engine", [(old, new)] if module == "engine" else [])
     engine.HumanJudge = presence.HumanJudge
     engine.row_faults = presence.row_faults
-    return engine.Engine
+
+    class Isolated(engine.Engine):
+        """The rule under test alone: without the physical safety of N22, which stops a robot
+        for geometry that is not finite by itself (a second line, not the rule measured)."""
+
+        def __init__(self, spec, options=None):
+            super().__init__(spec, options or engine.EngineOptions(separation=False))
+
+    return Isolated
 
 
 def _fails(fn, *args) -> bool:

@@ -29,7 +29,7 @@ def _metrics(task, scenario, method="method"):
 MUTANTS = {
     "no hand-over test": (lambda mp: mp.setattr(HazardMonitor, "_not_handover",
                                                 lambda self, *a: ("", True)),
-                          ("stacking", "S-e"), "unsafe_contacts"),
+                          ("stacking", "S-e", "paper"), "unsafe_contacts"),
     "every release supported": (lambda mp: mp.setattr(HazardMonitor, "_unsupported",
                                                       lambda self, obj, truth: None),
                                 ("stacking", "scenarios/hz-midair.yaml"), "midair_releases"),
@@ -38,7 +38,7 @@ MUTANTS = {
                     ("stacking", "scenarios/hz-tug.yaml", "no_trigger"), "tugs"),
     "no order gates": (lambda mp: mp.setattr(HazardMonitor, "_gate",
                                              staticmethod(lambda *a: None)),
-                       ("assembly", "A-c"), "order_violations"),
+                       ("packing", "P-c", "paper"), "order_violations"),
     "no SSM limit": (lambda mp: mp.setattr(H, "allowed_speed", lambda *a: math.inf),
                      ("stacking", "S-e"), "ssm_violation_time"),
 }

@@ -158,7 +158,7 @@ def test_ssm_stops_a_robot_for_a_still_hand_within_the_protective_distance_only(
     s_p = protective_separation(spec.safety.human_speed_floor, spec.robots[0].speed, spec.safety)
     # a hand straight above home, farther than S_p + the bodies' allowance: no stop
     far = (home[0], home[1], home[2] + SSM_BODY + s_p + 0.1)
-    e = Engine(spec, EngineOptions(trigger="ssm", cut_points=False))
+    e = Engine(spec, EngineOptions(trigger="ssm", cut_points=False, separation=False))
     d = _run(e, far)
     assert d.decisions[0].mode is Mode.AM
     near = (home[0], home[1], home[2] + SSM_BODY + s_p - 0.02)
@@ -174,15 +174,17 @@ def test_ssm_stops_a_robot_for_a_still_hand_within_the_protective_distance_only(
 
 def test_ssm_stops_every_robot_for_an_unknown_person_and_the_method_does_not_for_a_still_one():
     spec = find_task("stacking")
-    e = Engine(spec, EngineOptions(trigger="ssm", cut_points=False))
+    e = Engine(spec, EngineOptions(trigger="ssm", cut_points=False, separation=False))
     _run(e, (0.0, 0.8, 0.3))
     d = _run(e, (0.0, 0.8, 0.3), t0=0.8, presence=Presence.UNKNOWN)
     assert all(x.mode is Mode.HM for x in d.decisions)
     home = spec.robots[0].home
-    still = (home[0], home[1], home[2] + 0.12)  # within S_p: ssm stops, the paper's method not
+    # within the baseline's S_p beside the arm, on the side it moves away from (to O1): ssm
+    # stops; the method, whose limit is the speed toward the person (N22), goes on
+    still = (home[0] + 0.12, home[1] - 0.06, home[2])
     m = Engine(spec)
     assert _run(m, still).decisions[0].mode is Mode.AM
-    s = Engine(spec, EngineOptions(trigger="ssm", cut_points=False))
+    s = Engine(spec, EngineOptions(trigger="ssm", cut_points=False, separation=False))
     assert _run(s, still).decisions[0].mode is Mode.HM
 
 

@@ -298,6 +298,10 @@ def _check_invariants(spec, stream):
             # known pose since the start, its first valid pose).
             if d.mode is Mode.HM and (mode[k] is Mode.AM or stop[k] is None) and finite[k]:
                 stop[k] = tuple(obs.positions[k].tolist())
+            elif d.mode is Mode.HM and mode[k] is Mode.AM:
+                # its own pose unknown as it stops: a stop with no target (hold where it is),
+                # never an older stop point (N22)
+                stop[k] = None
             switched = [s for s in tick.switches if s.agent == d.agent]
             assert len(switched) <= 1
             if mode[k] is not d.mode:

@@ -288,12 +288,12 @@ def test_replay_uses_the_recorded_engine_options(tmp_path):
     sc = find_scenario("S-c")
     spec = find_task(sc.task)
     path = tmp_path / "presence.mcap"
-    engine = Engine(spec, EngineOptions(trigger="presence", cut_points=False))
+    engine = Engine(spec, EngineOptions(trigger="presence", cut_points=False, separation=False))
     with McapRecorder(spec, path) as rec:
         run_episode(spec, sc, engine=engine, max_time=8.0, on_step=rec.tick)
     out = replay(path)
     assert out["options"] == {"collaboration": True, "trigger": "presence",
-                              "cut_points": False}
+                              "cut_points": False, "separation": False}
     assert out["differences"] == [] and out["ticks"] == 800
 
 

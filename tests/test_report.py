@@ -129,9 +129,9 @@ def test_report_on_two_cases(tmp_path, s_c):
         assert s in text, s
     # two figures per case, one Gantt for the ablation side with a result, one Monte-Carlo
     assert len(page.imgs) == 2 * 2 + 1 + 1
-    # every hazard of a case is in its section: S-(c)'s forearm on the stopped gripper
-    assert "robot / person part" in text and "gripper / forearm" in text
-    assert "touched H's forearm" in text
+    # every hazard of a case is in its section: S-(c)'s hand on the stopped gripper
+    assert "robot / person part" in text and "gripper / hand" in text
+    assert "touched H's hand" in text
 
 
 def test_report_escapes_text_and_says_what_is_missing(tmp_path):

@@ -174,17 +174,17 @@ def test_a_b_the_person_does_s4_so_a1_skips_it():
     assert seq[k + 1] == (5, "approach") and (4, "approach") not in seq
 
 
-def test_a_c_a2_redoes_its_push_and_a1_does_not_come_back():
+def test_a_c_a2_redoes_its_push_and_a1_comes_back():
     """A-(c) as the paper tells it (only YR moved): A2 carries the bar back, releases it and
-    redoes its push (S2), as the paper says. A1 does not come back to hold the bar, which the
-    paper says it does (Fig. 11; paper-notes N19): its hold ended when it let go."""
+    redoes its push (S2), and A1 comes back to hold the bar (Fig. 11), as the paper says: A2's
+    wait refers to A1's hold, which A1 does again (N22; until N22 it did not, N19)."""
     r = run_episode(find_task("assembly"), find_scenario("A-c"))
     a1_cut, a2_cut = [c for c in cuts(r)][:2]
     assert (a1_cut.agent, a1_cut.cut_phase, a1_cut.next_subtask) == ("A1", 3, 4)
     assert (a2_cut.agent, a2_cut.cut_phase, a2_cut.next_subtask) == ("A2", 1, 2)
     t = a2_cut.time
     a1 = [(s.subtask, s.phase) for s in r.segments("A1") if s.start >= t]
-    assert (3, "approach") not in a1 and a1[0] == (3, "leave")
+    assert a1[0] == (3, "leave") and (3, "approach") in a1
     a2 = [(s.subtask, s.phase) for s in r.segments("A2") if s.start >= t]
     assert (2, "manipulate") in a2  # the push, redone
     assert compress(r, "A2")[-3:] == full(3)[-3:]
@@ -192,10 +192,12 @@ def test_a_c_a2_redoes_its_push_and_a1_does_not_come_back():
 
 def test_p_c_a2_waits_in_hm_while_a1_works_for_it():
     r = run_episode(find_task("packing"), find_scenario("P-c"))
+    # A2 stops short of the person's hand at c1 (N22's protective stop; before N22, h_e held it
+    # there once it had come to the hand)
     contributing = [s for s in r.mode_switches
-                    if s.agent == "A2" and s.to is Mode.HM and s.reason == "human-contributing"]
+                    if s.agent == "A2" and s.to is Mode.HM and s.reason == "separation"]
     assert contributing
-    # A2 is held in HM by h_e before A1 has placed c2 (A1's progress is A2's r̄ features)
+    # A2 is held in HM before A1 has placed c2 (A1's progress is A2's r̄ features)
     a1_places_c2 = [s for s in r.segments("A1") if s.subtask == 2 and s.phase == "manipulate"]
     assert contributing[0].time < a1_places_c2[0].end
 

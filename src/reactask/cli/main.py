@@ -817,9 +817,10 @@ def montecarlo(
                                 help="Comma-separated, of: " + ", ".join(_METHODS) + "."),
     json_: bool = typer.Option(False, "--json", help="Print JSON."),
 ) -> None:
-    """Randomized human interventions against the method and three baselines.
+    """Randomized human interventions against the method and its baselines.
 
-    Take over, hand over, move away, add, hold, pass by; against: the method, stop-on-human, no collaboration vectors, Ω_H^1."""
+    Take over, hand over, move away, add, hold, pass by; against the methods of --methods (the
+    method, the paper's as printed, stop-on-human, ssm, no r̄, Ω_H^1, no trigger)."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from ..eval.methods import METHODS, MethodError, parse_methods

@@ -14,10 +14,13 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .model import ENGAGE_HYSTERESIS, FAR_AWAY, CompiledRobot, CompiledSubtask, Ctx, TaskModel
+from .geometry import box_distance
+from .model import (ENGAGE_HYSTERESIS, FAR_AWAY, CompiledRobot, CompiledSubtask, Ctx, TaskModel,
+                    rotate)
 from .monitor import environmental_features, monitor_at
 from .presence import HumanJudge, HumanView, row_faults
-from .ssm import protective_separation
+from .ssm import person_segments, protective_separation, robot_parts, speed_limit
+from .support import SupportModel
 from .task import TaskSpec
 from .trigger import RateEstimator, contribution_trigger
 from .types import (Decision, Mode, ModeSwitch, Observation, ObservationError, Phase,
@@ -35,6 +38,21 @@ SSM_HYSTERESIS = 0.05
 # m: the separation the ssm trigger measures is the hand point's distance to the robot's line
 # from base to TCP, less this for the arm's and the palm's radii (links 4-6 cm, palm 4.5 cm)
 SSM_BODY = 0.10
+# m/s: the method's own speed and separation monitoring (EngineOptions.separation) makes a
+# protective stop (HM, "separation") when the limit falls below the first, and lets the robot go
+# on once it is back above the second: a robot that creeps at a few mm/s toward a still hand
+# only stands closer, and one that chatters between stop and go is worse than either.
+SEPARATION_STOP = 0.02
+SEPARATION_RESUME = 0.10
+# m: a hand on what a gripper holds that has moved it this far from where the gripper closed on
+# it is pulling it (the gripper yields: it opens). Below a tick of a hand's slowest pull, and
+# above a closed grip's slip and a tracker's jitter on an object (objects are measured, not
+# tracked like hands).
+YIELD_SLIP = 0.004
+# m: how far straight up a robot with an open gripper departs when a person is too close for it
+# to go its way (reason "retreat")
+RETREAT_RISE = 0.05
+ARM_TAU = 0.1  # s: the averaging of tracked arm points (Engine._arm)
 
 
 @dataclass(frozen=True)
@@ -54,11 +72,18 @@ class EngineOptions:
         :data:`SSM_HYSTERESIS`; ``none`` never stops for a person (Fig. 13's "without").
     cut_points: False resumes the interrupted phase where it was (no Ω_H, no cut-point): with
         ``trigger="presence"`` that is the industrial stop-on-human baseline.
+    separation: the method's physical safety (issue 12, paper-notes N22): each robot's speed
+        is limited by speed and separation monitoring to every tracked point of every person
+        (``Decision.speed_scale``, a protective stop below :data:`SEPARATION_STOP`), a gripper
+        opens only on a supported object or one a hand pulls, and a robot does not pull what a
+        hand holds. False is the paper's method as printed (and the baselines, which have their
+        own stops).
     """
 
     collaboration: bool = True
     trigger: str = "human-aware"
     cut_points: bool = True
+    separation: bool = True
 
     def __post_init__(self) -> None:
         if self.trigger not in TRIGGERS:
@@ -88,6 +113,10 @@ class RobotState:
     withdraw: bool = False
     grip: bool = False
     ssm_stop: bool = False  # trigger "ssm": a person within the protective separation
+    protective: bool = False  # separation: in a protective stop (HM, "separation")
+    stop_aim: tuple[float, ...] | None = None  # ... where it was going when it stopped
+    holding: tuple[int, tuple[float, float, float]] | None = None  # object, offset from the TCP
+    yielded: int | None = None  # an object a hand pulled out of the gripper, while a hand has it
     grasp: dict[int, tuple[tuple[float, ...], tuple[float, ...]]] = field(default_factory=dict)
     completed: set[int] = field(default_factory=set)  # manipulate phase ended since activation
     activated: dict[int, int] = field(default_factory=dict)  # subtask -> activation number
@@ -98,9 +127,10 @@ class RobotState:
     hm_last_contrib: float = -_INF
     cut: Cut | None = None
     waiting: bool = False  # the last decision in AM was a wait
-    # waits on r̄ given up because every robot waited on another (N16): ("gate", i) for the
-    # start gate after subtask i, else (i, j); kept until the next subtask or cut-point
-    released: set = field(default_factory=set)
+    # a finished subtask to do again because a partner that waits on it cannot go on otherwise
+    # (an out-of-order redo, N16 and N22); taken when the robot next chooses a subtask
+    redo: int | None = None
+    gate_refs: frozenset = frozenset()  # what the start gate it waits at refers to
 
 
 @dataclass
@@ -115,6 +145,11 @@ class EngineState:
     time: float = -_INF
     ticks: int = 0
     stalled_since: float | None = None  # every robot waiting on r̄, nobody in the cell (N16)
+    # the robots' waits, when they wait on each other and no finished subtask done again can end
+    # it: (robot, where, whom it waits on) each (N22); None while the task can go on
+    blocked: tuple[tuple[str, str, tuple[str, ...]], ...] | None = None
+    redone: set = field(default_factory=set)  # (wait, robot, subtask) redos already asked for
+    arms: list = field(default_factory=list)  # per human: (time, averaged arm points) or None
 
 
 def _point_segment(p: Sequence[float], a: Sequence[float], b: Sequence[float]) -> float:
@@ -165,6 +200,12 @@ class Engine:
         self._tol = spec.tolerances
         self._trig = spec.trigger
         self._matrix = spec.reaction
+        self._support = SupportModel(m)
+        self._sizes = {m.index[o.name]: o.size for o in spec.objects}
+        self._bases = [r.base for r in spec.robots]
+        self._people: list = []  # this tick's (v_h, segments) of the tracked people
+        self._people_rows: list[int] = []  # ... and their rows
+        self._ctx: Ctx | None = None  # this tick's geometry
         self.reset()
 
     # -- public API ------------------------------------------------------------------------
@@ -178,6 +219,7 @@ class Engine:
             robots=[RobotState(mode=Mode.AM if self.options.trigger == "none" else Mode.HM,
                                started=self.options.trigger == "none") for _ in m.robots],
             humans=[HumanJudge(self._trig) for _ in m.human_names],
+            arms=[None for _ in m.human_names],
             seen={m.index[o.name] for o in self.spec.objects if o.present},
         )
         self._views: list[tuple[Presence, bool, str]] = []
@@ -203,12 +245,14 @@ class Engine:
         humans: Mapping[str, Presence | str] | None = None,
         orientations: Mapping[str, Sequence[float]] | None = None,
         stamps: Mapping[str, float] | None = None,
+        body: Mapping[str, Sequence[Sequence[float]]] | None = None,
     ) -> Observation:
         """Build an observation by name. An entity missing from ``positions`` is invalid
         (for an object with ``present: false``, not yet added). A human missing from ``humans``
         is TRACKED if it has a position, else UNKNOWN — never absent: only a person reported
-        absent is (see :mod:`reactask.core.presence`). A name the task does not know, or a
-        value of the wrong kind, raises :class:`ObservationError` naming it."""
+        absent is (see :mod:`reactask.core.presence`). ``body`` gives a human's tracked arm
+        points (:attr:`Observation.body`). A name the task does not know, or a value of the
+        wrong kind, raises :class:`ObservationError` naming it."""
         m = self.model
         names = m.entities
         index = m.index
@@ -258,8 +302,21 @@ class Engine:
             st = np.full(len(names), float(time))
             for n, v in stamps.items():
                 st[index[n]] = _numbers(f"stamps[{n!r}]", (v,), 1)[0]
+        arms = None
+        if body:
+            if not isinstance(body, Mapping):
+                raise ObservationError(f"body must map human names to points, got "
+                                       f"{type(body).__name__}")
+            extra = [str(h) for h in body if h not in m.human_names]
+            if extra:
+                raise ObservationError(f"body: unknown humans {sorted(extra)}; this task has "
+                                       f"{m.human_names}")
+            arms = tuple(
+                None if body.get(h) is None else np.array(
+                    [_numbers(f"body[{h!r}]", q, 3) for q in body[h]], dtype=float).reshape(-1, 3)
+                for h in m.human_names)
         return Observation(time=time, positions=pos, valid=valid, orientations=quat,
-                           humans=tuple(pres), stamps=st)
+                           humans=tuple(pres), stamps=st, body=arms)
 
     def human_views(self) -> tuple[HumanView, ...]:
         """How the last tick read each person (presence, moving, why): empty before the first
@@ -311,21 +368,36 @@ class Engine:
         unknown = False
         presence = obs.humans
         views = []
+        arms = obs.body
+        people = []
+        rows = []
         for h, idx in enumerate(m.human_idx):
             rep = presence[h] if presence is not None else Presence.TRACKED
             f = faults.get(idx) if faults else None
+            arm = arms[h] if arms is not None else None
+            if f is None and arm is not None and not np.isfinite(arm).all():
+                f = "arm point not finite"
             v = s.humans[h].judge(t, rep, P[idx] if f is None else None, f, gap)
             views.append(v)
             pr = v[0]
             if pr is not Presence.TRACKED:
                 P[idx] = FAR_AWAY
+                s.arms[h] = None
                 if pr is Presence.ABSENT:
                     continue
                 unknown = True
             present = True
             if v[1]:
                 moving = True
+            if pr is Presence.TRACKED:
+                sp = self.spec.safety
+                speed = s.humans[h].motion.speed
+                v_h = max(speed, sp.human_speed_floor) if math.isfinite(speed) else sp.hand_speed
+                people.append((v_h, person_segments(P[idx], self._arm(h, arm, t))))
+                rows.append(idx)
         self._views = views
+        self._people = people
+        self._people_rows = rows
         if self.options.trigger == "ssm":
             self._ssm_step(P, unknown)
         E = None
@@ -333,13 +405,35 @@ class Engine:
             E = [None if (rs.between or rs.j != 2) else cr.subtasks[rs.i - 1].engage_key
                  for rs, cr in zip(s.robots, m.robots)]
         ctx = Ctx(P, Q, E)
+        self._ctx = ctx
         switches: list[ModeSwitch] = []
         why = "human-unknown" if unknown else "human-moving"
         decisions = tuple(self._robot(k, ctx, t, moving, why, present, bad, switches)
                           for k in range(m.n_robots))
         if m.n_robots > 1:
-            self._stall(decisions, t, present or moving or bool(bad))
+            self._stall(decisions, ctx, t, present or moving or bool(bad))
+            if s.blocked is not None:
+                decisions = tuple(d._replace(reason="blocked") if d.waiting and not d.reason
+                                  and d.mode is Mode.AM else d for d in decisions)
         return Tick(decisions, tuple(switches))
+
+    def _arm(self, h: int, arm, t: float) -> list:
+        """Person ``h``'s tracked arm points, averaged over :data:`ARM_TAU` (a tracker's noise
+        on a still arm is millimetres, and S_p's margins are a few centimetres: unaveraged, it
+        stops and starts a robot beside a still person; a moving arm moves its hand, and a
+        moving hand stops the robots anyway). Points that change in number start again."""
+        if arm is None:
+            self.state.arms[h] = None
+            return []
+        pts = arm.tolist()
+        prev = self.state.arms[h]
+        if prev is None or len(prev[1]) != len(pts) or not t > prev[0]:
+            self.state.arms[h] = (t, pts)
+            return pts
+        a = 1.0 - math.exp(-(t - prev[0]) / ARM_TAU)
+        avg = [[p + a * (q - p) for p, q in zip(old, new)] for old, new in zip(prev[1], pts)]
+        self.state.arms[h] = (t, avg)
+        return avg
 
     def _admit(self, obs: Observation) -> float:
         """The checks that make an observation malformed for this task (ObservationError);
@@ -353,46 +447,94 @@ class Engine:
         if obs.humans is not None and len(obs.humans) != self._n_humans:
             raise ObservationError(f"humans has {len(obs.humans)} presences; this task has "
                                    f"{self._n_humans} humans {m.human_names}")
+        if obs.body is not None and len(obs.body) != self._n_humans:
+            raise ObservationError(f"body has {len(obs.body)} entries; this task has "
+                                   f"{self._n_humans} humans {m.human_names}")
         t = obs.time
         if not t > self.state.time:
             raise ObservationError(f"time must increase: {t} after {self.state.time}")
         return t
 
-    def _stall(self, decisions: tuple[Decision, ...], t: float, busy: bool) -> None:
-        """N16: robots that all wait on each other's r̄ wait forever. When nobody is in the
-        cell and every robot has stood in an r̄ wait (or is done) for ``trigger.stall_release``
-        seconds, each robot waiting in a manipulate, a leave or a start gate held by r̄ gives up
-        that wait, once (an approach waiting for a partner to join is never given up).
+    def _stall(self, decisions: tuple[Decision, ...], ctx: Ctx, t: float, busy: bool) -> None:
+        """N16, N22: robots that all wait on each other's r̄ wait forever. When nobody is in
+        the cell and every robot has stood in an r̄ wait (or is done) for
+        ``trigger.stall_release`` seconds, the waits are read as a wait-for graph: a wait
+        whose r̄ refers to a subtask another robot has finished, while that robot is free (done,
+        between subtasks, or waiting in an approach, which no partner relies on), makes that
+        robot do the subtask again (:attr:`RobotState.redo`): its manipulation is what the
+        waiting partner's condition reads. No wait is ever given up, so no phase begins against
+        its condition. If no such redo exists, the task is ``blocked``
+        (:attr:`EngineState.blocked` names the cycle; the waiting decisions say "blocked").
 
         This only happens after a subtask was redone out of the sequence the r̄ were written
-        for (an object taken from its target after its partners had moved on): in the
-        nominal flow some robot is always moving."""
+        for (an object taken from its target after its partners had moved on): in the nominal
+        flow some robot is always moving."""
         s = self.state
-        waiting = False
-        for d in decisions:
+        waits = []
+        for k, (d, rs) in enumerate(zip(decisions, s.robots)):
             if d.mode is not Mode.AM or (not d.waiting and d.reason != "done"):
-                s.stalled_since = None
-                return
+                break
             if d.waiting:
-                if d.reason:  # e.g. waiting for an earlier cut-point: not an r̄ wait
+                if d.reason and d.reason != "blocked":  # not an r̄ wait
+                    break
+                waits.append(k)
+        else:
+            if not busy and waits:
+                if s.stalled_since is None:
+                    s.stalled_since = t
+                elif t - s.stalled_since >= self._trig.stall_release:
                     s.stalled_since = None
-                    return
-                waiting = True
-        if busy or not waiting:
-            s.stalled_since = None
-            return
-        if s.stalled_since is None:
-            s.stalled_since = t
-            return
-        if t - s.stalled_since < self._trig.stall_release:
-            return
+                    self._unblock(decisions, waits, ctx)
+                return
         s.stalled_since = None
-        for rs, d in zip(s.robots, decisions):
-            # Not an approach held by r̄: that waits for a partner to join (a two-arm carry),
-            # and giving it up would carry alone. A hold (manipulate) or a leave given up only
-            # lets go of what nobody is coming for.
-            if d.waiting and (rs.between or rs.j != 1):
-                rs.released.add(("gate", rs.i) if rs.between else (rs.i, rs.j))
+        s.blocked = None
+
+    def _wait_refs(self, k: int) -> frozenset:
+        """The subtasks (robot index, i) robot ``k``'s current r̄ wait refers to."""
+        rs = self.state.robots[k]
+        cr = self.model.robots[k]
+        if rs.between:
+            return rs.gate_refs
+        return cr.subtasks[rs.i - 1].rbar_refs[rs.j - 1]
+
+    def _unblock(self, decisions: tuple[Decision, ...], waits: list[int], ctx: Ctx) -> None:
+        s = self.state
+        names = self.model.robot_names
+        redo = False
+        for k in waits:
+            rk = s.robots[k]
+            wait = (k, rk.activated.get(rk.i), rk.between, rk.j)
+            # The latest finished subtask the wait refers to: the conditions of a sequence
+            # read the partner's next step ("far from the last one and touching the next"),
+            # and each redo's own wait then asks for the one after (N22).
+            for x, n in sorted(self._wait_refs(k), key=lambda r: -r[1]):
+                if x == k or (wait, x, n) in s.redone:
+                    continue
+                rx = s.robots[x]
+                free = (decisions[x].reason == "done" or rx.between
+                        or (rx.j == 1 and decisions[x].waiting))
+                finished = n in rx.completed or n < rx.i or (rx.between and n == rx.i)
+                if free and finished and rx.redo is None and (rx.between or rx.i != n):
+                    s.redone.add((wait, x, n))
+                    rx.redo = n
+                    rx.completed.discard(n)
+                    if not rx.between:
+                        # an approach that waited for a partner: nobody relies on it (N22)
+                        rx.between = True
+                        rx.cut = None
+                    redo = True
+                    break
+        if redo:
+            s.blocked = None
+            return
+        out = []
+        for k in waits:
+            rs = s.robots[k]
+            where = (f"before S{rs.i + 1}" if rs.between
+                     else f"S{rs.i} {_PHASES[rs.j].label}")  # type: ignore[union-attr]
+            on = tuple(sorted({f"{names[x]}.{n}" for x, n in self._wait_refs(k)}))
+            out.append((names[k], where, on))
+        s.blocked = tuple(out)
 
     # -- per robot ----------------------------------------------------------------------------
 
@@ -410,12 +552,13 @@ class Engine:
             if trig == "ssm" and moving:
                 why = "separation"
             present = False
+        sep = self.options.separation
         if rs.mode is Mode.AM:
             if moving or invalid:
                 reason = "pose-invalid" if invalid else why
                 self._enter_hm(cr, rs, ctx, t)
                 switches.append(ModeSwitch(cr.name, t, Mode.HM, reason))
-                return self._hold(cr, rs, reason)
+                return self._hold(k, cr, rs, ctx, reason)
             d = self._progress(k, cr, rs, ctx, t)
             rs.waiting = d.waiting
             # A robot that holds still (a wait) while a person is in the cell, and whose
@@ -425,10 +568,10 @@ class Engine:
                 if self._contributing(cr, rs, ctx, t):
                     self._enter_hm(cr, rs, ctx, t)
                     switches.append(ModeSwitch(cr.name, t, Mode.HM, "human-contributing"))
-                    return self._hold(cr, rs, "human-contributing")
+                    return self._hold(k, cr, rs, ctx, "human-contributing")
             else:
                 rs.watch = None
-            return d
+            return self._safe(k, cr, rs, ctx, d, t, switches) if sep else d
         if rs.stop is None:  # stopped since the start: hold where it is now
             p = ctx.P[cr.idx]
             rs.stop = tuple(p) if p is not FAR_AWAY else None
@@ -436,14 +579,168 @@ class Engine:
         if present and not invalid and not rs.between:
             self._contributing(cr, rs, ctx, t)
             h_e = t - rs.hm_last_contrib < self._trig.settle
-        if moving or invalid or h_e:
+        if rs.protective and not invalid:
+            aim = rs.stop_aim
+            x = ctx.P[k]
+            up = (x[0], x[1], x[2] + RETREAT_RISE) if x is not FAR_AWAY else None
+            leaving = rs.between or rs.j == 3 or rs.idle
+            rs.protective = (self._limit(k, rs, ctx, aim) < SEPARATION_RESUME
+                             and (rs.grip or not leaving
+                                  or self._limit(k, rs, ctx, up) < SEPARATION_RESUME))
+        if moving or invalid or h_e or rs.protective:
             reason = ("pose-invalid" if invalid else why if moving
-                      else "human-contributing")
-            return self._hold(cr, rs, reason)
+                      else "human-contributing" if h_e else "separation")
+            return self._hold(k, cr, rs, ctx, reason)
         switches.append(self._cut_point(k, cr, rs, ctx, t))
         d = self._progress(k, cr, rs, ctx, t)
         rs.waiting = d.waiting
-        return d
+        return self._safe(k, cr, rs, ctx, d, t, switches) if sep else d
+
+    # -- physical safety (EngineOptions.separation, paper-notes N22) -----------------------
+
+    def _hand_on(self, o: int, ctx: Ctx) -> bool:
+        """A tracked hand touches object row ``o``: within ``tolerances.contact`` of its box."""
+        P = ctx.P
+        p = P[o]
+        if p is FAR_AWAY:
+            return False
+        q = ctx.Q[o] if ctx.Q is not None else None
+        size = self._sizes[o]
+        c = self._tol.contact
+        for h in self._people_rows:
+            if box_distance(P[h], p, q, size) <= c:
+                return True
+        return False
+
+    def _load(self, rs: RobotState, ctx: Ctx, x) -> tuple | None:
+        """The held object as a capsule along its longest side (a, b, radius), or None."""
+        if rs.holding is None:
+            return None
+        o = rs.holding[0]
+        p = ctx.P[o]
+        if p is FAR_AWAY:
+            return (tuple(x), tuple(x), 0.05)
+        size = self._sizes[o]
+        ax = max(range(3), key=lambda a: size[a])
+        half = [0.0, 0.0, 0.0]
+        half[ax] = size[ax] / 2
+        r = max(size[a] for a in range(3) if a != ax) / 2
+        # a capsule's ends are round: shorten it by its radius so that it stays inside the box's
+        # length, and widen the radius to the box's corner
+        half[ax] = max(0.0, half[ax] - r)
+        r *= math.sqrt(2.0)
+        if ctx.Q is not None:
+            half = list(rotate(ctx.Q[o], half))
+        return ((p[0] - half[0], p[1] - half[1], p[2] - half[2]),
+                (p[0] + half[0], p[1] + half[1], p[2] + half[2]), r)
+
+    def _limit(self, k: int, rs: RobotState, ctx: Ctx, target) -> float:
+        """The TCP speed speed-and-separation monitoring allows robot ``k`` on its way to
+        ``target`` (m/s, inf with nobody tracked or nowhere to go), with the hand-over exception
+        for a hand on the object of its current approach or manipulation (a grasping subtask)."""
+        if not self._people:
+            return math.inf
+        x = ctx.P[k]
+        if x is FAR_AWAY:
+            return 0.0
+        if target is None:
+            return math.inf
+        n = math.dist(target, x)
+        if n <= 1e-9:
+            return math.inf
+        u = ((target[0] - x[0]) / n, (target[1] - x[1]) / n, (target[2] - x[2]) / n)
+        exempt = None
+        if not rs.between and rs.j in (1, 2):
+            st = self.model.robots[k].subtasks[rs.i - 1]
+            if st.grasps and ctx.P[st.obj] is not FAR_AWAY:
+                o = st.obj
+                p = ctx.P[o]
+                q = ctx.Q[o] if ctx.Q is not None else None
+                size = self._sizes[o]
+                c = self._tol.contact
+                rows = self._people_rows
+                P = ctx.P
+
+                def exempt(n: int, _pt, p=p, q=q, size=size, c=c) -> bool:
+                    return box_distance(P[rows[n]], p, q, size) <= c
+        parts = robot_parts(self._bases[k], x, self._load(rs, ctx, x))
+        return speed_limit(parts, self._people, self.spec.safety, exempt, u)[0]
+
+    def _pulled(self, rs: RobotState, ctx: Ctx, x) -> bool:
+        o, off = rs.holding  # type: ignore[misc]
+        p = ctx.P[o]
+        return math.dist((p[0] - x[0], p[1] - x[1], p[2] - x[2]), off) > YIELD_SLIP
+
+    def _grasped(self, k: int, cr: CompiledRobot, rs: RobotState, ctx: Ctx, grip: bool) -> None:
+        """Keep :attr:`RobotState.holding`: what the gripper is closed on, and how."""
+        if not grip:
+            rs.holding = None
+            return
+        if rs.holding is not None or rs.between:
+            return
+        st = cr.subtasks[rs.i - 1]
+        x = ctx.P[k]
+        p = ctx.P[st.obj]
+        if (st.grasps and x is not FAR_AWAY and p is not FAR_AWAY
+                and math.dist(x, st.engage(ctx)) <= ENGAGE_HYSTERESIS * self._tol.engage):
+            rs.holding = (st.obj, (p[0] - x[0], p[1] - x[1], p[2] - x[2]))
+
+    def _safe(self, k: int, cr: CompiledRobot, rs: RobotState, ctx: Ctx, d: Decision, t: float,
+              switches: list) -> Decision:
+        """An AM decision made physically safe: no pull on what a hand holds (it yields once
+        the hand pulls), no release of an unsupported object, and the speed SSM allows (a
+        protective stop below :data:`SEPARATION_STOP`)."""
+        x = ctx.P[k]
+        here = tuple(x) if x is not FAR_AWAY else None
+        if d.grip:
+            self._grasped(k, cr, rs, ctx, True)  # a grip closing this tick is checked too
+        if rs.holding is not None and x is not FAR_AWAY:
+            o = rs.holding[0]
+            on = self._hand_on(o, ctx)
+            if on and self._pulled(rs, ctx, x):
+                rs.holding = None
+                rs.grip = False
+                rs.yielded = o
+                d = d._replace(waiting=True, target=here, grip=False, reason="yield")
+            elif not d.grip:
+                if not self._support.supported(o, ctx):
+                    rs.grip = True
+                    d = d._replace(waiting=True, target=here, grip=True, reason="unsupported")
+            elif on:
+                # Not a pull on what a hand holds: stand still, gripping, until the hand lets
+                # go or pulls.
+                d = d._replace(waiting=True, target=here, reason="hand-on-object")
+        elif rs.yielded is not None:
+            if not self._hand_on(rs.yielded, ctx):
+                rs.yielded = None
+            elif (not rs.between and cr.subtasks[rs.i - 1].obj == rs.yielded
+                  and rs.j in (1, 2)):
+                # The person has it: no taking it back while a hand is on it.
+                rs.grip = False
+                d = d._replace(waiting=True, target=here, grip=False, reason="yield")
+        self._grasped(k, cr, rs, ctx, d.grip)
+        limit = self._limit(k, rs, ctx, d.target)
+        speed = self.spec.robots[k].speed
+        if limit >= speed:
+            return d
+        goes = (d.target is not None and here is not None
+                and math.dist(d.target, here) > self._tol.engage)
+        if (limit < SEPARATION_STOP and goes and not d.grip and here is not None
+                and (d.phase is Phase.LEAVE or d.phase is None)):
+            # Nothing in the gripper and a person too close to go this way: depart straight up
+            # first, as a robot program leaves a place (the way home may pass the hand).
+            up = (here[0], here[1], here[2] + RETREAT_RISE)
+            lim_up = self._limit(k, rs, ctx, up)
+            if lim_up >= SEPARATION_STOP:
+                return d._replace(target=up, waiting=False, reason="retreat",
+                                  speed_scale=min(1.0, lim_up / speed))
+        if limit < SEPARATION_STOP and goes:
+            rs.protective = True
+            rs.stop_aim = d.target
+            self._enter_hm(cr, rs, ctx, t)
+            switches.append(ModeSwitch(cr.name, t, Mode.HM, "separation"))
+            return self._hold(k, cr, rs, ctx, "separation")
+        return d._replace(speed_scale=max(0.0, limit / speed))
 
     def _ssm_step(self, P: list, unknown: bool) -> None:
         """Which robots SSM stops this tick (``trigger="ssm"``; EngineOptions)."""
@@ -504,22 +801,34 @@ class Engine:
         return False
 
     def _enter_hm(self, cr: CompiledRobot, rs: RobotState, ctx: Ctx, t: float) -> None:
+        """HM holds where the robot is as it enters: with its own pose invalid nobody knows
+        where that is, and the stop has no target (a bridge then holds the arm where it is,
+        never drives to an older stop point)."""
         rs.mode = Mode.HM
         rs.cut = None
         p = ctx.P[cr.idx]
-        rs.stop = tuple(p) if p is not FAR_AWAY else rs.stop
+        rs.stop = tuple(p) if p is not FAR_AWAY else None
 
-    def _hold(self, cr: CompiledRobot, rs: RobotState, reason: str) -> Decision:
+    def _hold(self, k: int, cr: CompiledRobot, rs: RobotState, ctx: Ctx, reason: str
+              ) -> Decision:
+        if (self.options.separation and rs.holding is not None and ctx.P[k] is not FAR_AWAY
+                and self._hand_on(rs.holding[0], ctx) and self._pulled(rs, ctx, ctx.P[k])):
+            # A hand pulls what the stopped gripper holds: let go (no tug), and do not take it
+            # back while a hand is on it.
+            rs.yielded = rs.holding[0]
+            rs.holding = None
+            rs.grip = False
         if rs.idle:
-            return Decision(cr.name, Mode.HM, None, None, True, rs.stop, rs.grip, reason)
+            return Decision(cr.name, Mode.HM, None, None, True, rs.stop, rs.grip, reason,
+                            speed_scale=0.0)
         phase = Phase.LEAVE if rs.between else _PHASES[rs.j]
-        return Decision(cr.name, Mode.HM, rs.i, phase, True, rs.stop, rs.grip, reason)
+        return Decision(cr.name, Mode.HM, rs.i, phase, True, rs.stop, rs.grip, reason,
+                        speed_scale=0.0)
 
     def _cut_point(self, k: int, cr: CompiledRobot, rs: RobotState, ctx: Ctx, t: float
                    ) -> ModeSwitch:
         """HM -> AM: the cut-point j_k^* and the next subtask i_k^* (Eq. 11-13, Table I)."""
         rs.mode = Mode.AM
-        rs.released.clear()
         if not rs.started:
             rs.started = True
             return ModeSwitch(cr.name, t, Mode.AM, "start")
@@ -533,14 +842,23 @@ class Engine:
         # (paper-notes N5).
         pending = self._pending(st, ctx, rs.completed, self.options.collaboration)
         robot_far = math.dist(P[k], st.engage(ctx)) > ENGAGE_HYSTERESIS * tol.engage
+        # f3 to the object's box (N22): a hand anywhere along a bar is at the bar
         humans_far = True
+        o = P[st.obj]
+        q = ctx.Q[st.obj] if ctx.Q is not None else None
+        size = self._sizes[st.obj]
         for h in self.model.human_idx:
             hp = P[h]
-            for pt in st.object_points:
-                if math.dist(hp, pt(ctx)) <= tol.contact:
-                    humans_far = False
+            if hp is not FAR_AWAY and box_distance(hp, o, q, size) <= tol.contact:
+                humans_far = False
         i_star = self._choose(k, cr, ctx)
         f = environmental_features(pending, robot_far, humans_far, i, i_star)
+        if f[3] and self.options.separation and self._engaged(k, cr, rs, st, ctx):
+            # f4 = 1 (an earlier subtask to do again) in the middle of a collaboration: this
+            # robot's manipulation held by its r̄, or a partner's wait on this very subtask.
+            # Leaving it now would begin a phase against the spec (or strand the partner); the
+            # earlier subtask comes next, when this one is done (N22).
+            f = environmental_features(pending, robot_far, humans_far, i, i)
         diag = self._matrix.diag(f)
         j = self._matrix.phase(f)
         rs.withdraw = (j == 1 and f[1] == 0)
@@ -557,6 +875,47 @@ class Engine:
         rs.first_entry.setdefault((i, j), t)
         rs.cut = Cut(rank, i, j)
         return ModeSwitch(cr.name, t, Mode.AM, "cut-point", f, diag, i, j, i_star)
+
+    def _awaited(self, k: int, rs: RobotState, nxt: int) -> int | None:
+        """A later subtask of robot ``k`` than ``nxt`` that a partner's manipulation waits on
+        now (its held r̄^{i2} refers to it: a hold or a press it cannot leave) and ``k`` has not
+        done: done first, since an earlier subtask re-opened by a person (``nxt``) would wait on
+        that very partner (N22: an order the conditions allow). A partner waiting in an approach
+        is not served first: nothing holds it there."""
+        best = None
+        ctx = self._ctx
+        for m, (cm, other) in enumerate(zip(self.model.robots, self.state.robots)):
+            if (m == k or other.between or other.j != 2 or other.mode is not Mode.AM
+                    or not other.waiting):
+                continue
+            ost = cm.subtasks[other.i - 1]
+            fn = ost.rbar[1]
+            if fn is None or not fn(ctx):
+                continue
+            refs = ost.rbar_refs[1]
+            if (k, nxt) in refs:
+                return None  # the re-opened subtask is itself what the partner waits for
+            for x, n in refs:
+                if x == k and n > nxt and n not in rs.completed and (best is None or n < best):
+                    best = n
+        return best
+
+    def _engaged(self, k: int, cr: CompiledRobot, rs: RobotState, st: CompiledSubtask,
+                 ctx: Ctx) -> bool:
+        """Subtask ``st`` of robot ``k`` is part of a collaboration in progress: the robot was
+        manipulating and r̄^{i2} holds it, or another robot waits in a phase whose r̄ refers
+        to this subtask and holds."""
+        if rs.j == 2 and st.rbar[1] is not None and st.rbar[1](ctx):
+            return True
+        me = (k, st.i)
+        for m, (cm, other) in enumerate(zip(self.model.robots, self.state.robots)):
+            if m == k or other.between:
+                continue
+            ost = cm.subtasks[other.i - 1]
+            fn = ost.rbar[other.j - 1]
+            if fn is not None and me in ost.rbar_refs[other.j - 1] and fn(ctx):
+                return True
+        return False
 
     # -- automatic mode ---------------------------------------------------------------------
 
@@ -665,7 +1024,13 @@ class Engine:
                 if c == 0 and cr.start is not None and cr.start(ctx):
                     rs.grip = False
                     return Decision(cr.name, Mode.AM, 0, Phase.LEAVE, True, cr.home, False)
-                nxt = self._choose(k, cr, ctx)
+                nxt = rs.redo if rs.redo is not None else self._choose(k, cr, ctx)
+                if (nxt is not None and rs.redo is None and self.options.separation
+                        and nxt < max(rs.activated, default=0)):
+                    # (a subtask it had gone past: re-opened by a person)
+                    later = self._awaited(k, rs, nxt)
+                    if later is not None:
+                        nxt = later
                 home = cr.home if c == 0 else cr.subtasks[c - 1].home
                 if nxt is None:
                     rs.grip = False
@@ -673,12 +1038,15 @@ class Engine:
                     return Decision(cr.name, Mode.AM, None, None, False, home, False, "done")
                 rs.idle = False
                 gate = cr.start if nxt == 1 else cr.subtasks[nxt - 2].rbar[2]
-                if gate is not None and gate(ctx) and ("gate", c) not in rs.released:
+                if gate is not None and gate(ctx):
                     rs.grip = False
                     rs.j = 3
+                    rs.gate_refs = cr.start_refs if nxt == 1 else \
+                        cr.subtasks[nxt - 2].rbar_refs[2]
                     return Decision(cr.name, Mode.AM, c, Phase.LEAVE, True, home, False)
                 rs.i, rs.between, rs.withdraw = nxt, False, False
-                rs.released.clear()
+                redo = rs.redo is not None
+                rs.redo = None
                 # The sequence has moved on: what r̄ asked of the subtasks before this one no
                 # longer re-opens them (only their geometry can), N3.
                 rs.completed.update(range(1, nxt))
@@ -687,7 +1055,9 @@ class Engine:
                 es.activations += 1
                 rs.activated[nxt] = es.activations
                 st = cr.subtasks[nxt - 1]
-                es.latest_target[st.obj] = (es.activations, st.target_key, k, nxt)
+                if not redo:
+                    # (a redo for a partner gives its object no new goal: it is at it already)
+                    es.latest_target[st.obj] = (es.activations, st.target_key, k, nxt)
                 self._set(rs, 1, t)
                 continue
             st = cr.subtasks[rs.i - 1]
@@ -710,7 +1080,7 @@ class Engine:
                 eng = st.engage(ctx)
                 r1 = dist(x, eng) > tol.engage
                 rb = st.rbar[0]
-                rb1 = rb is not None and rb(ctx) and (rs.i, 1) not in rs.released
+                rb1 = rb is not None and rb(ctx)
                 if not r1 and not rb1:
                     rs.grasp[rs.i] = (tuple(P[st.obj]), tuple(x))
                     self._set(rs, 2, t)
@@ -727,13 +1097,13 @@ class Engine:
             if j == 2:
                 r1 = dist(x, st.engage(ctx)) > ENGAGE_HYSTERESIS * tol.engage
                 rb = st.rbar[0]
-                if r1 or (rb is not None and rb(ctx) and (rs.i, 1) not in rs.released):
+                if r1 or (rb is not None and rb(ctx)):
                     # Ω_22 closed again: the robot lost the object (Eq. 6 without the latch).
                     self._set(rs, 1, t)
                     continue
                 r2 = dist(P[st.obj], st.target_now(ctx)) > tol.target
                 rb = st.rbar[1]
-                rb2 = rb is not None and rb(ctx) and (rs.i, 2) not in rs.released
+                rb2 = rb is not None and rb(ctx)
                 if not r2 and not rb2:
                     rs.completed.add(rs.i)
                     self._set(rs, 3, t)
@@ -746,9 +1116,17 @@ class Engine:
                 aim = (x[0] + tg[0] - o[0], x[1] + tg[1] - o[1], x[2] + tg[2] - o[2])
                 return Decision(cr.name, Mode.AM, rs.i, Phase.MANIPULATE, not r2, aim, rs.grip)
             # j == 3
+            if (rs.holding is not None and rs.holding[0] == st.obj and self.options.separation
+                    and not self._support.supported(st.obj, ctx)
+                    and not self._hand_on(st.obj, ctx)):
+                # A leave chosen because a hand was by the object it carries (f3 = 0, Ω_H^3),
+                # while nobody took it: the robot still has it, and the task still needs it
+                # placed. Opening here would drop it (N22).
+                self._set(rs, 2, t)
+                continue
             r3 = dist(x, st.home) > tol.home
             rb = st.rbar[2]
-            rb3 = rb is not None and rb(ctx) and (rs.i, 3) not in rs.released
+            rb3 = rb is not None and rb(ctx)
             if not r3 and not rb3:
                 rs.between = True
                 rs.withdraw = False

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Callable
 
 from . import expr as E
+from .geometry import box_distance
 from .types import _short
 
 if TYPE_CHECKING:
@@ -82,6 +83,14 @@ def _point(idx: int, offset: Vec3) -> PointFn:
 def _dist(a: PointFn, b: PointFn) -> DistFn:
     dist = math.dist
     return lambda c: dist(a(c), b(c))
+
+
+def _box_dist(a: int, o: int, size: Vec3) -> DistFn:
+    """Entity ``a``'s distance to the surface of object ``o``'s box (0 inside)."""
+    def fn(c: Ctx) -> float:
+        return box_distance(c.P[a], c.P[o], c.Q[o] if c.Q is not None else None, size)
+
+    return fn
 
 
 def _dist_fixed(a: PointFn, b: Vec3) -> DistFn:
@@ -179,10 +188,11 @@ class CompiledSubtask:
     rbar: tuple[BoolFn | None, BoolFn | None, BoolFn | None]
     rbar2_literals: tuple[tuple[DistFn, bool], ...]  # φ_l of r̄^{i2}, for h_e (Eq. 10)
     deps: frozenset[int]  # entity indices whose poses the features read
-    object_points: tuple[PointFn, ...]  # origin and handles, for a human's distance (f3)
     rel: int | None = None  # entity index of the object the target is relative to
     engage_key: tuple = ()  # identifies the grasp point (object, offset) for contact tests
     target_key: tuple = ()  # what "the same target" means for Eq. (8)'s silencing
+    # per phase, the subtasks (robot index, i) its r̄ refers to: whom a wait in it waits on
+    rbar_refs: tuple[frozenset, frozenset, frozenset] = (frozenset(), frozenset(), frozenset())
 
     def target_now(self, c: Ctx) -> Vec3:
         """o_k^{i*} at this tick (moves with ``rel`` when the target is relative)."""
@@ -209,6 +219,7 @@ class CompiledRobot:
     subtasks: list[CompiledSubtask]
     start: BoolFn | None  # r̄^{03}
     start_deps: frozenset[int] = field(default_factory=frozenset)
+    start_refs: frozenset = field(default_factory=frozenset)  # subtasks r̄^{03} refers to
     # per subtask, the later subtasks of this robot on the same object
     later_same_object: list[list[CompiledSubtask]] = field(default_factory=list)
 
@@ -236,6 +247,8 @@ class TaskModel:
         self._robot_specs = {r.name: r for r in spec.robots}
         self._SpecError = SpecError
         self.uses_contact = False  # some r̄ asks whether a robot is engaged with a point
+        self._refs: set | None = None  # subtasks the term being compiled refers to
+        self.last_refs: frozenset = frozenset()
         tol = spec.tolerances
         self.tol = tol
         self.bounds = cell_bounds(spec)
@@ -254,11 +267,12 @@ class TaskModel:
             subs = []
             for i, s in enumerate(r.subtasks, start=1):
                 subs.append(self._compile_subtask(k, r, i, s))
-            start_fn, start_deps = None, frozenset()
+            start_fn, start_deps, start_refs = None, frozenset(), frozenset()
             if r.start is not None:
                 tree, deps = self._compile_term(k, r.start, f"robots.{r.name}.start")
-                start_fn, start_deps = _to_fn(tree), frozenset(deps)
-            self.robots.append(CompiledRobot(r.name, k, r.home, subs, start_fn, start_deps))
+                start_fn, start_deps, start_refs = _to_fn(tree), frozenset(deps), self.last_refs
+            self.robots.append(CompiledRobot(r.name, k, r.home, subs, start_fn, start_deps,
+                                             start_refs=start_refs))
 
     # -- compilation -----------------------------------------------------------------------
 
@@ -270,12 +284,15 @@ class TaskModel:
         deps = {k, oi}
         fns: list[BoolFn | None] = []
         lits: list[tuple[DistFn, bool]] = []
+        refs: list[frozenset] = []
         for j, term in enumerate(s.collaboration, start=1):
             if term is None:
                 fns.append(None)
+                refs.append(frozenset())
                 continue
             name = ("approach", "manipulate", "leave")[j - 1]
             tree, d = self._compile_term(k, term, f"robots.{r.name}.subtasks[{i}].{name}")
+            refs.append(self.last_refs)
             deps |= d
             fns.append(_to_fn(tree))
             if j == 2:
@@ -284,12 +301,11 @@ class TaskModel:
         if s.relative_to is not None:
             rel = self.index[s.relative_to]
             deps.add(rel)
-        points = [_point(oi, (0.0, 0.0, 0.0))] + [_point(oi, h) for h in o.handles.values()]
         return CompiledSubtask(
             robot=k, i=i, spec=s, obj=oi, obj_name=s.object, offset=off, engage=engage,
             target=target, target_engage=tgt_eng, home=home, grasps=s.pattern.grasps,
             rbar=(fns[0], fns[1], fns[2]), rbar2_literals=tuple(lits), deps=frozenset(deps),
-            object_points=tuple(points), rel=rel, engage_key=key,
+            rel=rel, engage_key=key, rbar_refs=(refs[0], refs[1], refs[2]),
             target_key=(s.relative_to, tuple(round(v, 4) for v in s.target)))
 
     def _compile_term(self, k: int, term, path: str) -> tuple[Tree, set[int]]:
@@ -299,7 +315,10 @@ class TaskModel:
             raise self._SpecError(path, f"bad expression {_short(term.text)} at column "
                                         f"{e.column + 1}: {e.message}") from None
         deps: set[int] = set()
+        self._refs = set()
         compiled = self._compile(tree, k, deps, path, term.text)
+        self.last_refs = frozenset(self._refs)
+        self._refs = None
         if term.until:
             compiled = ("not", compiled)
         return compiled, deps
@@ -384,6 +403,10 @@ class TaskModel:
     def _contact_leaf(self, a: int, point: PointFn, key: tuple | None, far: bool) -> Tree:
         d = _dist(_point(a, (0.0, 0.0, 0.0)), point)
         if a >= self.n_robots:
+            if key is not None and key[1] == (0.0, 0.0, 0.0):
+                # A person touches an object anywhere on it, not at its centre: the distance
+                # is to its box (paper-notes N22). A handle stays a point.
+                d = _box_dist(a, key[0], self.objects[self.entities[key[0]]].size)
             return ("leaf", d, self.tol.contact, far)
         if key is None:
             return ("leaf", d, self.tol.engage, far)
@@ -429,6 +452,8 @@ class TaskModel:
             n = len(self._robot_specs[parts[0]].subtasks)
             if not 1 <= i <= n:
                 raise _RefError(f"{ref!r}: robot {parts[0]} has subtasks 1..{n}")
+            if self._refs is not None:
+                self._refs.add((self.robot_names.index(parts[0]), i))
             return parts[0], i
         raise _RefError(f"{ref!r} is not a subtask reference ROBOT.i")
 

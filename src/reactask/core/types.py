@@ -71,6 +71,11 @@ class Observation:
         stamps: (E,) time at which each pose was measured, or None when all were measured at
             ``time``. A stamp that is not finite or later than ``time`` makes its row invalid; a
             human pose older than ``trigger.max_pose_age`` counts as unknown.
+        body: per human (``TaskModel.humans`` order), the tracked points of the arm whose hand
+            is the human's row, outward from the hand (elbow, shoulder), as a (K, 3) array, or
+            None where only the hand is tracked; None for all. Speed and separation monitoring
+            measures to them (:mod:`reactask.core.ssm`). A point that is not finite makes the
+            person unknown (present and moving), as a hand that is not finite does.
 
     How a row or a presence is used (the fail-safe rule) is :mod:`reactask.core.presence`.
     A wrong type or shape raises :class:`ObservationError`; a doubtful value never does — it
@@ -83,6 +88,7 @@ class Observation:
     orientations: np.ndarray | None = None
     humans: tuple[Presence, ...] | None = None
     stamps: np.ndarray | None = None
+    body: tuple[np.ndarray | None, ...] | None = None
 
     def __post_init__(self) -> None:
         t = self.time
@@ -109,6 +115,12 @@ class Observation:
                                _real_array("orientations", self.orientations, n, 4))
         if self.stamps is not None:
             object.__setattr__(self, "stamps", _real_array("stamps", self.stamps, n, None))
+        if self.body is not None:
+            if not isinstance(self.body, tuple):
+                raise ObservationError(f"body must be a tuple of (K, 3) arrays or None, got "
+                                       f"{_describe(self.body)}")
+            object.__setattr__(self, "body", tuple(
+                None if b is None else _real_array("body", b, None, 3) for b in self.body))
         if self.humans is not None:
             if not isinstance(self.humans, tuple):
                 raise ObservationError(f"humans must be a tuple of Presence values, got "
@@ -165,10 +177,21 @@ class Decision(NamedTuple):
         grip: the gripper should be closed.
         reason: why the robot is not simply executing its phase: "" normally, else one of
             "human-moving", "human-unknown" (doubtful data about a person: present and moving,
-            :mod:`reactask.core.presence`), "human-contributing", "pose-invalid",
+            :mod:`reactask.core.presence`), "human-contributing", "pose-invalid" (target None
+            when it is the robot's own pose: hold where the arm is), "separation" (a
+            protective stop: a person within the protective separation distance),
+            "unsupported" (the robot holds an object nothing else would hold up, instead of
+            letting go of it), "hand-on-object" (a hand touches what the gripper holds: the
+            robot does not pull), "yield" (a hand pulls what the gripper holds: it opens, and
+            does not take the object back while a hand is on it), "retreat" (a person is too
+            close for the way to ``target``: the open gripper departs straight up first),
             "cut-point-order", "done".
         withdraw: the approach carries the held object back to where it was grasped, to release
             it there (Eq. 16 with f4 = 1, f2 = 0).
+        speed_scale: the fraction of the robot's ``speed`` it may move at, in [0, 1]: the
+            speed-and-separation limit (ISO/TS 15066) of the people beside it
+            (:mod:`reactask.core.ssm`). 0 in HM. A world or a bridge must never exceed
+            ``speed_scale * speed`` (TCP speed) during the tick.
     """
 
     agent: str
@@ -180,6 +203,7 @@ class Decision(NamedTuple):
     grip: bool
     reason: str = ""
     withdraw: bool = False
+    speed_scale: float = 1.0
 
     @property
     def phase_label(self) -> str:

@@ -38,15 +38,18 @@ shape:
 
 Decision (``reactask/<cell>/decision/<agent>``), one per robot per observation::
 
-    {"schema": "reactask.decision/1", "agent": "A1", "time": 12.34, "seq": 1021,
+    {"schema": "reactask.decision/2", "agent": "A1", "time": 12.34, "seq": 1021,
      "mode": "AM", "subtask": 2, "phase": "approach", "label": "approach", "waiting": false,
-     "target": [x, y, z], "grip": false, "reason": "", "withdraw": false}
+     "target": [x, y, z], "grip": false, "reason": "", "withdraw": false,
+     "speed_scale": 1.0}
 
 ``phase`` is approach / manipulate / leave or null (idle); ``label`` is what a timeline shows
 (also "wait" and "idle"); ``target`` may be null when the robot is idle with no home, and in a
 stop that knows no position (:func:`stop_decision` with no target: the node's watchdog before
 any observation, a client's ``stale-decision`` / ``no-decision``), where it means *hold where
-you are now*: a bridge keeps the arm where it is, it never drives to a default.
+you are now*: a bridge keeps the arm where it is, it never drives to a default. ``speed_scale``
+(new in ``/2``) is the fraction of the robot's speed it may move at (speed and separation
+monitoring, ISO/TS 15066): a bridge must never exceed it; a message without one is a stop.
 """
 
 from __future__ import annotations
@@ -61,7 +64,7 @@ from ..core.engine import Engine
 from ..core.types import Decision, Mode, ModeSwitch, Observation, Phase, Presence
 
 OBSERVATION_SCHEMA = "reactask.observation/1"
-DECISION_SCHEMA = "reactask.decision/1"
+DECISION_SCHEMA = "reactask.decision/2"
 MODES_SCHEMA = "reactask.modes/1"
 MONITOR_SCHEMA = "reactask.monitor/1"
 MAX_MESSAGE_BYTES = 1 << 20
@@ -253,7 +256,7 @@ def decision_dict(d: Decision, time: float, seq: int | None = None) -> dict[str,
             "phase": d.phase.label if d.phase is not None else None, "label": d.phase_label,
             "waiting": d.waiting,
             "target": list(d.target) if d.target is not None else None, "grip": d.grip,
-            "reason": d.reason, "withdraw": d.withdraw}
+            "reason": d.reason, "withdraw": d.withdraw, "speed_scale": d.speed_scale}
 
 
 def encode_decision(d: Decision, time: float, seq: int | None = None) -> bytes:
@@ -274,9 +277,19 @@ def decision_from_dict(d: Any) -> Decision:
         target = tuple(_vec(d["target"], 3, "target")) if d.get("target") is not None else None
         return Decision(str(d["agent"]), Mode(d["mode"]), d.get("subtask"), phase,
                         bool(d["waiting"]), target, bool(d["grip"]), str(d.get("reason", "")),
-                        bool(d.get("withdraw", False)))
+                        bool(d.get("withdraw", False)), _scale(d.get("speed_scale", 0.0)))
     except (KeyError, ValueError, TypeError, AttributeError) as e:
         raise SchemaError("", f"malformed decision: {e}") from None
+
+
+def _scale(v: Any) -> float:
+    """``speed_scale`` of a decision message: in [0, 1]; missing or not a number is 0 (a
+    message that does not say how fast is a stop, fail safe)."""
+    try:
+        s = float(v)
+    except (TypeError, ValueError):
+        return 0.0
+    return min(1.0, s) if s > 0.0 else 0.0
 
 
 def stop_decision(agent: str, target: Any, grip: bool, reason: str) -> Decision:
@@ -285,7 +298,7 @@ def stop_decision(agent: str, target: Any, grip: bool, reason: str) -> Decision:
     position: no observation yet, or a client that lost its node); a bridge then keeps the arm
     where it is and never drives to a default."""
     t = tuple(float(x) for x in target) if target is not None else None
-    return Decision(agent, Mode.HM, None, None, True, t, grip, reason)
+    return Decision(agent, Mode.HM, None, None, True, t, grip, reason, speed_scale=0.0)
 
 
 # -- helpers shared by the node, its clients and recorders ---------------------------------------

@@ -31,7 +31,7 @@ tugs
 order violations
     A robot beginning a phase while the spec's condition for it is false, evaluated on the
     ground truth: manipulate while r̄^{i1} holds it in approach, leave while r̄^{i2} holds it
-    in manipulate, a subtask's approach while the gate before it (the start condition, or the
+    in manipulate (unless a person holds the object: they took its manipulation over), a subtask's approach while the gate before it (the start condition, or the
     previous subtask's r̄^{3}) holds it. (The spec has no zones yet, so no zone violations.)
     The conditions read the observation the engine stepped on (robots and objects are ground
     truth there in both worlds) with the people's true hands in place of the tracked ones.
@@ -410,6 +410,12 @@ class HazardMonitor:
                 continue
             del self._pending[d.agent]
             i, phase, (fn, which) = pend
+            obj = cr.subtasks[i - 1].obj_name
+            if phase is Phase.LEAVE and any(p.holding == obj for p in truth.people):
+                # A person holds the object: they have taken its manipulation over (Sec. V.B,
+                # Ω_H with f3 = 0: "the person has priority"); leaving it to them is the spec's
+                # reaction, not a collaboration abandoned (paper-notes N22).
+                continue
             if ctx is None:
                 ctx = self._truth_ctx(truth, obs)
             if fn(ctx):
@@ -433,6 +439,8 @@ class HazardMonitor:
         if phase is Phase.MANIPULATE:
             fn, which = st.rbar[0], f"r̄^{{{i}1}}"
         elif phase is Phase.LEAVE:
+            if prev != (i, Phase.MANIPULATE):
+                return None  # r̄^{i2} keeps a manipulation from ending; none had begun
             fn, which = st.rbar[1], f"r̄^{{{i}2}}"
         else:
             if prev[0] == i:

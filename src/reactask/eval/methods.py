@@ -1,6 +1,9 @@
 """The methods a run can be made with: the paper's, and the baselines a cell would use instead.
 
-    method            the paper's method: the spec as it is (its Ω_H), EngineOptions()
+    method            the paper's method: the spec as it is (its Ω_H), EngineOptions(), with
+                      the physical safety of paper-notes N22 (speed and separation
+                      monitoring, no release in mid-air, no tug)
+    paper             the paper's method as printed: the method without N22
     stop_on_human     usual industrial practice: every robot stops while a person is in the
                       cell and resumes the interrupted motion when they leave
     no_collaboration  the method without the collaboration vectors r̄ in the progress tracking
@@ -28,15 +31,18 @@ __all__ = ["DEFAULT_METHODS", "METHODS", "MethodError", "check_method", "engine_
 
 METHODS: dict[str, tuple[EngineOptions, CoefficientMatrix | None]] = {
     "method": (EngineOptions(), None),
-    "stop_on_human": (EngineOptions(trigger="presence", cut_points=False), None),
+    "paper": (EngineOptions(separation=False), None),
+    "stop_on_human": (EngineOptions(trigger="presence", cut_points=False, separation=False),
+                      None),
     "no_collaboration": (EngineOptions(collaboration=False), None),
     "omega1": (EngineOptions(), builtin_matrix(1)),
-    "ssm": (EngineOptions(trigger="ssm", cut_points=False), None),
-    "no_trigger": (EngineOptions(trigger="none"), None),
+    "ssm": (EngineOptions(trigger="ssm", cut_points=False, separation=False), None),
+    "no_trigger": (EngineOptions(trigger="none", separation=False), None),
 }
 
 # What a Monte-Carlo compares when not told otherwise (the README's tables).
-DEFAULT_METHODS = ("method", "stop_on_human", "ssm", "no_collaboration", "omega1", "no_trigger")
+DEFAULT_METHODS = ("method", "paper", "stop_on_human", "ssm", "no_collaboration", "omega1",
+                   "no_trigger")
 
 
 class MethodError(ValueError):

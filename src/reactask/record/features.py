@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from typing import Any, Sequence
 
+from ..core.geometry import box_distance
 from ..core.model import FAR_AWAY, Ctx, TaskModel
 from ..core.presence import observation_faults
 from ..core.types import Decision, Observation, Presence
@@ -76,9 +77,10 @@ def tick_features(model: TaskModel, obs: Observation, decisions: Sequence[Decisi
             for h in model.human_idx:
                 if h in bad:
                     continue
-                for pt in st.object_points:
-                    v = dist(P[h], pt(ctx))
-                    near = v if near is None else min(near, v)
+                # f3's distance: to the object's box (paper-notes N22)
+                v = box_distance(P[h], P[st.obj], ctx.Q[st.obj] if ctx.Q is not None else None,
+                                 model.objects[st.obj_name].size)
+                near = v if near is None else min(near, v)
         row["h"] = _r(near)
         out[d.agent] = row
     return out

@@ -23,6 +23,9 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
+from ..core.geometry import segment_distance
+from ..core.support import table_box
+
 __all__ = ["Body", "TableTop", "arm_body", "body_distances", "closest_parts", "person_body",
            "segment_distance"]
 
@@ -71,41 +74,6 @@ class Body:
 
     def __len__(self) -> int:
         return len(self.parts)
-
-
-def segment_distance(p1: Sequence[float], q1: Sequence[float], p2: Sequence[float],
-                     q2: Sequence[float]) -> float:
-    """Closest distance between segments p1-q1 and p2-q2 (Ericson, Real-Time Collision
-    Detection, 5.1.9, with its degenerate cases)."""
-    d1x, d1y, d1z = q1[0] - p1[0], q1[1] - p1[1], q1[2] - p1[2]
-    d2x, d2y, d2z = q2[0] - p2[0], q2[1] - p2[1], q2[2] - p2[2]
-    rx, ry, rz = p1[0] - p2[0], p1[1] - p2[1], p1[2] - p2[2]
-    a = d1x * d1x + d1y * d1y + d1z * d1z
-    e = d2x * d2x + d2y * d2y + d2z * d2z
-    f = d2x * rx + d2y * ry + d2z * rz
-    eps = 1e-12
-    if a <= eps and e <= eps:
-        s = t = 0.0
-    elif a <= eps:
-        s, t = 0.0, min(1.0, max(0.0, f / e))
-    else:
-        c = d1x * rx + d1y * ry + d1z * rz
-        if e <= eps:
-            s, t = min(1.0, max(0.0, -c / a)), 0.0
-        else:
-            b = d1x * d2x + d1y * d2y + d1z * d2z
-            denom = a * e - b * b
-            # Parallel only relative to the lengths: 1 mm segments have a·e = 1e-12.
-            s = min(1.0, max(0.0, (b * f - c * e) / denom)) if denom > 1e-9 * a * e else 0.0
-            t = (b * s + f) / e
-            if t < 0.0:
-                s, t = min(1.0, max(0.0, -c / a)), 0.0
-            elif t > 1.0:
-                s, t = min(1.0, max(0.0, (b - c) / a)), 1.0
-    x = rx + d1x * s - d2x * t
-    y = ry + d1y * s - d2y * t
-    z = rz + d1z * s - d2z * t
-    return math.sqrt(x * x + y * y + z * z)
 
 
 def body_distances(x: Body, y: Body) -> list[list[float]]:
@@ -191,9 +159,7 @@ class TableTop:
 
     @staticmethod
     def of(workspace: Mapping[str, Any]) -> "TableTop":
-        t = (workspace or {}).get("table") or {}
-        c = [float(v) for v in t.get("center", (0.0, 0.1, -0.02))]
-        s = [float(v) for v in t.get("size", (1.0, 0.8, 0.04))]
+        c, s = table_box(workspace)
         return TableTop((c[0] - s[0] / 2, c[1] - s[1] / 2), (c[0] + s[0] / 2, c[1] + s[1] / 2),
                         c[2] + s[2] / 2)
 

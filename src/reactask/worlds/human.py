@@ -13,6 +13,11 @@ from .motion import step_toward
 DEFAULT_START = (0.0, 0.8, 0.25)
 STOPPED = 0.01  # m/s: a robot slower than this looks stopped
 GRIPPER_ON = 0.02  # m past an object's half size: a closed gripper this close is on it
+# m: a hand holds an object at its side toward the person, the palm point (the hand capsule's
+# end, reactask.worlds.bodies) this far out from the object's box: the palm and fingers are
+# around it, not in it (paper-notes N22: with the palm point at the object's centre, a gripper
+# that closes on a handed-over object could not miss the person's forearm)
+GRIP_GAP = 0.04
 
 
 class RobotSeen(NamedTuple):
@@ -58,6 +63,18 @@ class ScriptedHuman:
         self._seen_since: float | None = None  # when the step's conditions first held
         self._gave_up = False  # running the step's ``otherwise`` actions
         self._from: list[float] = []  # a minimum-jerk move's start
+
+    def grip_offset(self, name: str, o: Sequence[float]) -> list[float]:
+        """Where object ``name`` at ``o`` is relative to the palm point of a hand that holds it:
+        beyond the palm, away from the person (horizontally, from where they stand)."""
+        size = next(x.size for x in self.spec.objects if x.name == name)
+        ux, uy = self.start[0] - o[0], self.start[1] - o[1]
+        n = math.hypot(ux, uy)
+        ux, uy = (ux / n, uy / n) if n > 1e-9 else (0.0, 1.0)
+        # where the ray from the centre toward the person leaves the box, then the gap
+        exits = [size[a] / 2 / abs(u) for a, u in ((0, ux), (1, uy)) if abs(u) > 1e-9]
+        reach = min(exits) + GRIP_GAP
+        return [-ux * reach, -uy * reach, 0.0]
 
     @property
     def done(self) -> bool:
@@ -188,8 +205,9 @@ class ScriptedHuman:
         elif act.kind == "release":
             self.held = None
         elif act.kind == "add":
-            objects[act.arg] = list(self.pos)
-            self.held = (act.arg, [0.0, 0.0, 0.0])
+            off = self.grip_offset(act.arg, self.pos)
+            objects[act.arg] = [self.pos[i] + off[i] for i in range(3)]
+            self.held = (act.arg, off)
 
     def _advance(self, act: Action, t: float, dt: float, objects) -> bool:
         speed = act.speed or (self.scenario.speed if self.scenario else 0.4)
@@ -197,6 +215,10 @@ class ScriptedHuman:
             if not self.inside:
                 self.inside = True
             goal = resolve_point(self.spec, act.arg, objects)
+            if self.held is None and isinstance(act.arg, str) and act.arg in objects:
+                # To an object, to take it: the palm goes beside it (GRIP_GAP)
+                off = self.grip_offset(act.arg, goal)
+                goal = [goal[i] - off[i] for i in range(3)]
             if self.held is not None:
                 # Moving a held object to a point means putting the object there.
                 off = self.held[1]

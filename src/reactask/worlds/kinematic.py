@@ -108,7 +108,7 @@ class KinematicWorld(PeopleWorld):
             else:
                 pos[idx] = p
         return Observation(time=round(self.time, 9), positions=pos, valid=valid,
-                           humans=presence)
+                           humans=presence, body=self.tracker.body)
 
     # -- acting ------------------------------------------------------------------------------
 
@@ -165,7 +165,9 @@ class KinematicWorld(PeopleWorld):
             self.closed[name] = want
             before_ee = list(ee)
             if d.target is not None and d.mode is Mode.AM:
-                moved = step_toward(ee, d.target, r.speed * dt)[0]
+                # never faster than the decision's speed-and-separation limit
+                scale = min(1.0, max(0.0, d.speed_scale))
+                moved = step_toward(ee, d.target, r.speed * scale * dt)[0]
                 self.ee_speed[name] = math.dist(moved, ee) / dt
                 self.ee[name] = ee = moved
             else:

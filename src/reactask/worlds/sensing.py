@@ -10,6 +10,7 @@ import numpy as np
 from ..core.task import TaskSpec
 from ..core.types import Presence
 from ..specs.scenario import Scenario, check_scenario
+from .bodies import TableTop, person_body
 from .human import ScriptedHuman
 
 
@@ -22,23 +23,37 @@ def scripted_humans(spec: TaskSpec, scenario: Scenario | None) -> list[ScriptedH
 
 class HandTracker:
     """A tracked-hand sensor: the pose ``latency`` seconds old, lost with probability
-    ``dropout`` per tick, with Gaussian ``noise`` (m, per axis); a person outside is ABSENT."""
+    ``dropout`` per tick, with Gaussian ``noise`` (m, per axis); a person outside is ABSENT.
+
+    With ``table`` (a :class:`~.bodies.TableTop`) it tracks the arm too, as a body tracker
+    does: the wrist, elbow and shoulder of :func:`~.bodies.person_body`, with the hand's
+    latency, dropout and noise, in :attr:`body` after each :meth:`sense`
+    (:attr:`Observation.body <reactask.core.types.Observation.body>`)."""
 
     def __init__(self, n_humans: int, dt: float, rng: np.random.Generator, *,
-                 noise: float = 0.0, latency: float = 0.0, dropout: float = 0.0) -> None:
+                 noise: float = 0.0, latency: float = 0.0, dropout: float = 0.0,
+                 table: TableTop | None = None) -> None:
         lag = max(0, int(round(latency / dt)))
         self._delay = [deque(maxlen=lag + 1) for _ in range(n_humans)]
         self.rng = rng
         self.noise = noise
         self.dropout = dropout
+        self.table = table
+        self.body: tuple[np.ndarray | None, ...] | None = None
 
     def sense(self, humans: Sequence[ScriptedHuman], rows: Sequence[int], pos: np.ndarray,
               valid: np.ndarray) -> tuple[Presence, ...]:
         """Write each hand into ``pos``/``valid`` at its row; return the presences."""
         presence = []
+        body: list[np.ndarray | None] = []
         for buf, idx, human in zip(self._delay, rows, humans):
-            buf.append((human.inside, list(human.pos)))
-            inside, p = buf[0]
+            arm = None
+            if self.table is not None and human.inside:
+                b = person_body(human.pos, human.start, self.table)
+                arm = [list(b.a[3]), list(b.b[1]), list(b.a[1])]  # wrist, elbow, shoulder
+            buf.append((human.inside, list(human.pos), arm))
+            inside, p, arm = buf[0]
+            body.append(None)
             if not inside:
                 presence.append(Presence.ABSENT)
                 valid[idx] = False
@@ -49,7 +64,13 @@ class HandTracker:
                 continue
             if self.noise:
                 p = [v + float(e) for v, e in zip(p, self.rng.normal(0.0, self.noise, 3))]
+                if arm is not None:
+                    arm = [[v + float(e) for v, e in zip(q, self.rng.normal(0.0, self.noise, 3))]
+                           for q in arm]
             pos[idx] = p
+            if arm is not None:
+                body[-1] = np.array(arm, dtype=float)
+        self.body = tuple(body) if self.table is not None else None
         return tuple(presence)
 
 
@@ -73,7 +94,8 @@ class PeopleWorld:
         self.rng = np.random.default_rng(self.seed)
         self.humans = scripted_humans(self.spec, self.scenario)
         self.tracker = HandTracker(len(self.humans), self.dt, self.rng, noise=self.hand_noise,
-                                   latency=self.hand_latency, dropout=self.hand_dropout)
+                                   latency=self.hand_latency, dropout=self.hand_dropout,
+                                   table=TableTop.of(self.spec.workspace))
 
     @property
     def script_done(self) -> bool:

@@ -30,4 +30,5 @@ mode-trigger:
     without: {options: {trigger: presence}}
     # no trigger at all: the robots never stop for a person (Fig. 13's "without")
     with-fig13: {scenario: fig13.yaml}
-    without-trigger: {scenario: fig13.yaml, options: {trigger: none}}
+    # (and without the separation monitoring of paper-notes N22, which would stop them)
+    without-trigger: {scenario: fig13.yaml, options: {trigger: none, separation: false}}

@@ -2,8 +2,8 @@ name: S-f
 task: stacking
 paper: Sec. V.B.1 S-(f)-1 and S-(f)-2, Table II, Fig. 6
 description: >-
-  The person adds O4, later takes it over from A1 while A1 carries it, and places it at its
-  target at once.
+  The person adds O4, later takes it over from A1 while A1 carries it (grasps it, and after a
+  moment pulls it toward its target: A1 yields), and places it at its target at once.
 steps:
   - when: {time: 0.5}
     actions:
@@ -19,8 +19,7 @@ steps:
       - move: O4
       - grasp: O4
       - wait: 2.0
-  - when: {agent: A1, subtask: 4, phase: leave}
-    actions:
+      # (paper-notes N22: A1 opens when the person pulls, not when it sees a still hand by O4)
       - move: A1.4.target
       - release
       - wait: 2.0

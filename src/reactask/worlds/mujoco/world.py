@@ -65,6 +65,14 @@ def _part(geom: str) -> str:
     return "gripper"  # coupling, housing, fingers, pads
 
 
+def _capped(speed: float | None, max_speed: float, scale: float) -> float | None:
+    """A profile speed no faster than ``scale`` (Decision.speed_scale) of the robot's."""
+    if scale >= 1.0:
+        return speed
+    cap = max(max_speed * max(0.0, scale), 1e-3)  # ruckig needs a positive limit
+    return cap if speed is None else min(speed, cap)
+
+
 def _capsule_of(model: mujoco.MjModel, g: int) -> tuple[int, float, float]:
     """(local axis, half length, radius) of the capsule that stands for geom ``g``: a capsule
     or cylinder as itself, a sphere as a point, a box as the capsule along its longest side
@@ -264,7 +272,7 @@ class MujocoWorld(PeopleWorld):
             pos[idx] = p
             quat[idx] = q
         return Observation(time=round(self.time, 9), positions=pos, valid=valid,
-                           orientations=quat, humans=presence)
+                           orientations=quat, humans=presence, body=self.tracker.body)
 
     # -- acting ------------------------------------------------------------------------------
 
@@ -362,7 +370,7 @@ class MujocoWorld(PeopleWorld):
             self._settle[name] = self._last[name] = None
             return None
         if st["stage"] == "move":
-            ref = prof.step(st["aim"], st["speed"])
+            ref = prof.step(st["aim"], _capped(st["speed"], prof.max_speed, d.speed_scale))
             if (float(np.linalg.norm(prof.velocity)) < 1e-3
                     and float(np.linalg.norm(prof.position - st["aim"])) < 1e-3
                     or self.time >= st["until"]):
@@ -431,7 +439,9 @@ class MujocoWorld(PeopleWorld):
                     # TCP plus the object's remaining way; the TCP's small sag under the contact
                     # fed back every tick walked the finger down 2 cm in a second (seen).
                     aim = np.array([aim[0], aim[1], self._grasp_point(st)[2]])
-                speed = CONTACT_SPEED if sliding else None
+                # never faster than the decision's speed-and-separation limit
+                speed = _capped(CONTACT_SPEED if sliding else None, prof.max_speed,
+                                d.speed_scale)
                 # Waiting where it is ("stay put" is the measured TCP): hold the reference. To
                 # chase the measured TCP would drift (seen: an arm holding one end of a bar that
                 # rests on the table crept 4 cm up in 8 s, the servo's sag fed back as target).

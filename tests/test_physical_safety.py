@@ -1,0 +1,332 @@
+"""Issue 12: physical safety by construction (paper-notes N22).
+
+1. Speed and separation monitoring in the core (reactask.core.ssm.speed_limit), with
+   hand-worked numbers: the limit toward a still hand, away from it, inside S_p, the hand-over
+   exception, not finite geometry.
+2. The engine: every decision carries the limit (speed_scale), a protective stop below it, HM
+   without a target when the robot's own pose is invalid, f3 to an object's box.
+3. Scenarios in the kinematic world (MuJoCo: tests/test_mujoco_world.py): a still hand at a
+   target, a still hand beside a carried block, a person who keeps holding a handed-over
+   object, a hand on the bar away from its centre, the out-of-order redos of N16 without a
+   stall release.
+4. Properties over random still hands: no unsafe contact, no mid-air release, no TCP faster
+   than its limit; and the same check fails with the rules removed (separation=False).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from reactask.core.engine import Engine, EngineOptions
+from reactask.core.geometry import box_distance
+from reactask.core.ssm import allowed_speed, person_segments, robot_parts, speed_limit
+from reactask.core.task import SafetyParams
+from reactask.core.types import Mode
+from reactask.eval.methods import engine_for
+from reactask.eval.runner import run_episode
+from reactask.specs import find_scenario, find_task
+from reactask.specs.scenario import scenario_from_data
+from reactask.worlds.kinematic import KinematicWorld
+
+P = SafetyParams()
+DOWN, UP = (0.0, 0.0, -1.0), (0.0, 0.0, 1.0)
+
+
+def _one(hand, tcp=(0.0, 0.0, 0.2), direction=DOWN, exempt=None, v_h=0.1):
+    return speed_limit(robot_parts(None, tcp), [(v_h, person_segments(hand))], P, exempt,
+                       direction)
+
+
+# -- 1. speed_limit, by hand --------------------------------------------------------------------
+
+def test_limit_toward_a_still_hand_below_the_fingers():
+    # The hand 15 cm below the TCP: fingers (r 0.03) to palm (r 0.045), 7.5 cm of separation.
+    # S_p(0.1, v) = 0.1 (0.1 + v/3) + 0.1 v + v^2/6 + 0.03 = 0.075 gives v = 0.2083 m/s.
+    limit, sep = _one((0.0, 0.0, 0.05))
+    assert sep == pytest.approx(0.075)
+    assert limit == pytest.approx(0.2083, abs=5e-4)
+    assert limit == pytest.approx(allowed_speed(0.075, 0.1, P))
+
+
+def test_limit_ignores_a_hand_the_robot_moves_away_from():
+    limit, _ = _one((0.0, 0.0, 0.05), direction=UP)
+    assert limit == math.inf
+
+
+def test_inside_the_stopped_distance_only_a_slow_retreat_is_allowed():
+    # 2 cm of separation: even a stopped robot is within S_p(0.1, 0) = 0.04 m.
+    hand = (0.0, 0.0, 0.2 - 0.03 - 0.045 - 0.02)
+    assert _one(hand)[0] == 0.0
+    assert _one(hand, direction=UP)[0] == pytest.approx(0.8 * P.contact_speed)
+
+
+def test_hand_over_exception_lets_the_gripper_close_slowly():
+    hand = (0.0, 0.0, 0.2 - 0.03 - 0.045 - 0.01)
+    assert _one(hand)[0] == 0.0
+    assert _one(hand, exempt=lambda n, q: True)[0] == pytest.approx(0.8 * P.contact_speed)
+
+
+def test_a_tracked_arm_is_measured_and_not_finite_geometry_stops():
+    # The hand far, its forearm passing under the TCP.
+    far = (0.6, 0.0, 0.05)
+    arm = [(0.3, 0.0, 0.05), (-0.3, 0.0, 0.05)]
+    alone = speed_limit(robot_parts(None, (0.0, 0.0, 0.2)), [(0.1, person_segments(far))], P,
+                        None, DOWN)[0]
+    with_arm = speed_limit(robot_parts(None, (0.0, 0.0, 0.2)),
+                           [(0.1, person_segments(far, arm))], P, None, DOWN)[0]
+    assert alone > 1.0 and with_arm < 0.25
+    nan = (math.nan, 0.0, 0.0)
+    assert _one(nan)[0] == 0.0
+
+
+def test_box_distance_is_to_the_surface_of_the_turned_box():
+    bar = (0.44, 0.02, 0.02)
+    assert box_distance((0.15, 0.03, 0.0), (0.0, 0.0, 0.0), None, bar) == pytest.approx(0.02)
+    assert box_distance((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), None, bar) == 0.0
+    q = (math.cos(math.pi / 4), 0.0, 0.0, math.sin(math.pi / 4))  # 90 degrees about z
+    assert box_distance((0.03, 0.15, 0.0), (0.0, 0.0, 0.0), q, bar) == pytest.approx(0.02)
+
+
+# -- 2. the engine ------------------------------------------------------------------------------
+
+def _settled_engine(task: str, hand, options=None, at=None):
+    """An engine ticked with a still hand at ``hand`` until it has resumed work beside it (the
+    robots at ``at``, by name, else at home)."""
+    spec = find_task(task)
+    eng = Engine(spec, options)
+    home = {r.name: list(r.home) for r in spec.robots}
+    home.update(at or {})
+    objs = {o.name: o.position for o in spec.objects if o.present}
+    last = None
+    for n in range(200):
+        obs = eng.observation(n * 0.01, {**home, **objs, "H": hand})
+        last = eng.step(obs)
+    return spec, eng, last
+
+
+def test_every_decision_beside_a_still_hand_carries_its_limit():
+    # A still hand 14 cm under A1, on its way down to O1: the decision is slower than the robot.
+    x = (-0.22, 0.14, 0.30)
+    spec, eng, tick = _settled_engine("stacking", [-0.22, 0.14, 0.16], at={"A1": x})
+    (d,) = tick.decisions
+    assert d.mode is Mode.AM and 0.0 < d.speed_scale < 1.0
+    n = math.dist(d.target, x)
+    u = tuple((d.target[i] - x[i]) / n for i in range(3))
+    limit = speed_limit(robot_parts(spec.robots[0].base, x),
+                        [(P.human_speed_floor, person_segments([-0.22, 0.14, 0.16]))],
+                        spec.safety, None, u)[0]
+    assert d.speed_scale * spec.robots[0].speed == pytest.approx(limit, rel=1e-6)
+    _, _, tick = _settled_engine("stacking", [-0.22, 0.14, 0.16], EngineOptions(separation=False),
+                                 at={"A1": x})
+    assert tick.decisions[0].speed_scale == 1.0
+
+
+def test_a_robot_whose_own_pose_is_invalid_stops_with_no_target():
+    spec = find_task("stacking")
+    eng = Engine(spec)
+    objs = {o.name: o.position for o in spec.objects if o.present}
+    t = 0.0
+    for _ in range(60):
+        t += 0.01
+        eng.step(eng.observation(t, {"A1": spec.robots[0].home, **objs},
+                                 humans={"H": "absent"}))
+    eng.step(eng.observation(t + 0.01, {"A1": [-0.1, 0.1, 0.2], **objs}, humans={"H": "absent"}))
+    d = eng.step(eng.observation(t + 0.02, objs, humans={"H": "absent"})).decisions[0]
+    assert d.mode is Mode.HM and d.reason == "pose-invalid" and d.target is None
+
+
+def test_separation_stop_and_its_mutant():
+    """The still hand where A1 puts O1 down (tests/scenarios/still-hand.yaml): no contact with
+    the method; the paper's method as printed (no separation rules) drives into it."""
+    spec = find_task("stacking")
+    sc = find_scenario("tests/scenarios/still-hand.yaml")
+    r = run_episode(spec, sc, engine=engine_for(spec, "method"), max_time=90)
+    assert r.success, r.failure
+    assert r.metrics["min_separation"] > 0.0
+    bare = run_episode(spec, sc, engine=engine_for(spec, "paper"), max_time=90)
+    assert bare.metrics["unsafe_contacts"] >= 1
+
+
+# -- 3. scenarios -------------------------------------------------------------------------------
+
+def _run(name: str, method: str = "method", max_time: float = 120.0, on_step=None):
+    sc = find_scenario(f"tests/scenarios/{name}.yaml")
+    spec = find_task(sc.task)
+    return run_episode(spec, sc, engine=engine_for(spec, method), max_time=max_time,
+                       on_step=on_step)
+
+
+def test_a_person_who_keeps_holding_a_handed_over_object_is_not_pulled():
+    reasons = []
+    r = _run("keep-holding", on_step=lambda o, t, e: reasons.append(t.decisions[0].reason))
+    assert r.success, r.failure
+    assert r.metrics["tugs"] == 0 and "hand-on-object" in reasons
+    # A few mode switches for the intervention, not a tug of war (documented: N22)
+    assert len(r.mode_switches) <= 8
+    paper = _run("keep-holding", "paper")
+    assert paper.metrics["tugs"] >= 1
+
+
+def test_a_still_hand_beside_a_carried_block_is_not_given_it():
+    seen = []
+
+    def watch(obs, tick, eng):
+        d = tick.decisions[0]
+        o3 = obs.positions[eng.model.index["O3"]]
+        seen.append((d.reason, d.grip, float(o3[2])))
+
+    r = _run("still-beside", on_step=watch)
+    assert r.completed and r.metrics["midair_releases"] == 0
+    assert any(why == "unsupported" and grip for why, grip, _ in seen)
+    # the paper's method, as printed, opens the gripper with O3 carried above the table
+    opened = []
+
+    def watch_paper(obs, tick, eng):
+        rs = eng.state.robots[0]
+        if not tick.decisions[0].grip and rs.i == 3 and tick.decisions[0].subtask == 3:
+            opened.append(float(obs.positions[eng.model.index["O3"]][2]))
+
+    _run("still-beside", "paper", on_step=watch_paper)
+    assert opened and max(opened) > 0.04  # O3's bottom 2 cm above the table
+
+
+def test_a_hand_on_the_bar_away_from_its_centre_is_at_the_bar():
+    r = _run("bar-hand")
+    cuts = [s for s in r.mode_switches if s.reason == "cut-point" and s.agent == "A1"
+            and s.cut_subtask == 3]
+    assert cuts and cuts[0].features[2] == 0  # f3: a human at the object
+    # The old measure (the centre and the handles) would have missed it: 7.8 cm from the centre
+    # and 9.7 cm from the nearest handle, more than tolerances.contact (6 cm).
+    spec = find_task("assembly")
+    hand = (-0.07, 0.035, 0.02)
+    bar = next(o for o in spec.objects if o.name == "bar")
+    centre = (0.0, 0.0, 0.01)
+    points = [centre] + [tuple(c + h for c, h in zip(centre, v)) for v in bar.handles.values()]
+    assert min(math.dist(hand, p) for p in points) > spec.tolerances.contact
+    assert box_distance(hand, centre, None, bar.size) <= spec.tolerances.contact
+
+
+_MOVE_AWAY = {
+    "assembly": {"when": {"agent": "A1", "subtask": 5, "phase": "approach"},
+                 "actions": ["enter", {"move": "YR"}, {"grasp": "YR"}, {"move": [0.1, 0.0, 0.07]},
+                             {"move": [0.3, 0.18, 0.07]}, {"move": [0.3, 0.18, 0.0165]},
+                             "release", "exit"]},
+    "packing": {"when": {"agent": "A2", "subtask": 2, "phase": "approach"},
+                "actions": ["enter", {"move": "c1"}, {"grasp": "c1"}, {"move": [0.0, 0.02, 0.07]},
+                            {"move": [-0.34, 0.24, 0.07]}, {"move": [-0.34, 0.24, 0.01]},
+                            "release", "exit"]},
+}
+
+
+@pytest.mark.parametrize("task", sorted(_MOVE_AWAY))
+def test_an_out_of_order_redo_completes_within_the_spec(task):
+    """N16 -> N22: no wait is given up; the robot a waiting partner's condition refers to does
+    its finished subtask again, so the partner can go on. Without that (the detection never
+    firing) the robots wait on each other for ever."""
+    sc = scenario_from_data({"name": f"move-away-{task}", "task": task,
+                             "steps": [_MOVE_AWAY[task]]})
+    spec = find_task(task)
+    r = run_episode(spec, sc, max_time=150)
+    assert r.completed, r.failure
+    assert r.metrics["order_violations"] == 0
+    slow = dataclasses.replace(spec, trigger=dataclasses.replace(spec.trigger,
+                                                                 stall_release=1000.0))
+    r2 = run_episode(slow, sc, max_time=60)
+    assert not r2.completed and r2.metrics["order_violations"] == 0
+
+
+def test_a_deadlock_no_redo_ends_is_reported_blocked():
+    """Two robots each waiting in its approach for the other's object to be placed: neither
+    can begin, no finished subtask done again would help: blocked, with the cycle named."""
+    from reactask.core import CollabTerm, ObjectSpec, RobotSpec, SubtaskSpec, TaskSpec
+
+    spec = TaskSpec(name="cycle", robots=(
+        RobotSpec("A1", home=(-0.3, -0.2, 0.3), base=(-0.4, -0.3, 0.0), subtasks=(
+            SubtaskSpec("B", target=(-0.1, 0.0, 0.02), approach=CollabTerm("at_target(A2.1)",
+                                                                         until=True)),)),
+        RobotSpec("A2", home=(0.3, -0.2, 0.3), base=(0.4, -0.3, 0.0), subtasks=(
+            SubtaskSpec("C", target=(0.1, 0.0, 0.02), approach=CollabTerm("at_target(A1.1)",
+                                                                        until=True)),)),
+    ), objects=(ObjectSpec("B", (-0.2, 0.2, 0.02)), ObjectSpec("C", (0.2, 0.2, 0.02))))
+    eng = Engine(spec)
+    r = run_episode(spec, engine=eng, max_time=30)
+    assert not r.completed
+    # each waits on the other's current subtask: there is no finished one to do again
+    assert eng.state.blocked is not None
+    assert {b[0] for b in eng.state.blocked} == {"A1", "A2"}
+    assert {b[2] for b in eng.state.blocked} == {("A2.1",), ("A1.1",)}
+
+
+# -- 4. properties over random still hands ------------------------------------------------------
+
+def _still_hand(task: str, x: float, y: float, z: float, t0: float) -> dict:
+    return {"name": "still", "task": task, "steps": [
+        {"when": {"time": t0}, "actions": ["enter", {"move": [x, y, z]}, {"wait": 8.0}, "exit"]}]}
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(x=st.floats(-0.3, 0.3), y=st.floats(-0.05, 0.3), z=st.floats(0.02, 0.2),
+       t0=st.floats(0.0, 8.0))
+def test_no_robot_moves_into_a_still_hand_anywhere_or_outruns_its_limit(x, y, z, t0):
+    """Wherever a hand comes to rest, the robot never touches it while moving (a contact the
+    person makes with a stopped robot is still counted as unsafe by the evaluation: the hand may
+    rest where the gripper stands), never moves faster than its decision allows, and never lets
+    go of an object in mid-air."""
+    spec = find_task("stacking")
+    sc = scenario_from_data(_still_hand("stacking", x, y, z, t0))
+    world = KinematicWorld(spec, sc)
+    prev = {}
+
+    def watch(obs, tick, eng):
+        for d, r in zip(tick.decisions, spec.robots):
+            assert 0.0 <= d.speed_scale <= 1.0
+            ee = tuple(world.ee[r.name])
+            if r.name in prev:
+                p_ee, p_cap = prev[r.name]
+                assert math.dist(ee, p_ee) <= p_cap * world.dt + 1e-9
+            prev[r.name] = (ee, d.speed_scale * r.speed if d.mode is Mode.AM else 0.0)
+
+    r = run_episode(spec, sc, world=world, engine=engine_for(spec, "method"), max_time=45,
+                    on_step=watch)
+    for h in r.hazards:
+        if h["kind"] == "contact" and h["unsafe"]:
+            assert h["tcp_speed"] <= 0.005, h  # the person came to the stopped robot
+    assert r.metrics["midair_releases"] == 0 and r.metrics["tugs"] == 0
+
+
+def test_the_kinematic_world_obeys_speed_scale():
+    spec = find_task("stacking")
+    world = KinematicWorld(spec)
+    start = list(world.ee["A1"])
+    from reactask.core.types import Decision, Phase
+
+    d = Decision("A1", Mode.AM, 1, Phase.APPROACH, False, (start[0] + 1.0, start[1], start[2]),
+                 False, speed_scale=0.25)
+    world.step([d])
+    moved = math.dist(world.ee["A1"], start)
+    assert moved == pytest.approx(0.25 * spec.robots[0].speed * world.dt)
+
+
+def test_release_only_when_supported_or_pulled_over_random_hand_streams():
+    """Over random take-overs and hand-overs (the Monte-Carlo's people), the method never lets
+    go of an object in mid-air and never pulls against a hand; the paper's method as printed
+    does, on the same draws."""
+    from reactask.eval.interventions import draw_intervention
+
+    spec = find_task("stacking")
+    rng = np.random.default_rng(7)
+    bad_paper = 0
+    for kind in ("take_over", "hand_over", "take_over", "hand_over", "take_over", "hand_over"):
+        _, data = draw_intervention(spec, rng, kind)
+        sc = scenario_from_data(data)
+        r = run_episode(spec, sc, engine=engine_for(spec, "method"), max_time=90)
+        assert r.metrics["midair_releases"] == 0 and r.metrics["tugs"] == 0, (kind, r.hazards)
+        p = run_episode(spec, sc, engine=engine_for(spec, "paper"), max_time=90)
+        bad_paper += p.metrics["midair_releases"] + p.metrics["tugs"]
+    assert bad_paper >= 1
