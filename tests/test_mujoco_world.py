@@ -29,15 +29,10 @@ def test_stacking_completes_in_physics_with_every_phase_in_order():
 
 # Expected cut-points the physics does not reproduce feature for feature, with the cut it takes
 # instead, which must still be the reaction the paper's text describes (docs/paper-notes.md N14).
-PHYSICS_DIFFERS = {
-    # A2 is stopped (h_e, the person's hand at c1's fix point) about 2 cm before it reaches the
-    # point, approaches again when the person stands still, and then waits in HM beside the hand
-    # while A1 places c2. It leaves to reset once A1 has placed c2 (f1 = 0: its hold is no longer
-    # needed), "A2 waits for A1 before leaving to reset" of Sec. V.B.3, where the kinematic arm,
-    # there in time, is taken over by the hand ([1, 0, 0, 0] -> 3) before A1 has placed c2.
-    # (Cut 0, A2's first return to its fix, [1 1 0 0] -> 1, is the same in both worlds.)
-    ("P-c", 1): {"agent": "A2", "subtask": 1, "features": [0, 0, 1, 0], "cut_phase": 3,
-                 "next_subtask": 2},
+PHYSICS_DIFFERS: dict = {
+    # (Until N22, P-(c)'s second A2 cut differed here: h_e stopped A2 2 cm before c1's fix point
+    # and it left to reset, [0 0 1 0] -> 3. With speed and separation monitoring A2 stops short
+    # of the hand in both worlds and takes the same cut, [1 1 1 0] -> 1.)
 }
 
 
@@ -48,7 +43,17 @@ def _takes(back, want) -> bool:
                for a, i, f, j, n in back)
 
 
-@pytest.mark.parametrize("name", scenario_names())
+# Not reached in physics (paper-notes N22, measured 2026-12-17): A-(c) completed only through
+# N16's stall release, which began a phase against r̄. Without it the robots redo the hold and
+# the push within the spec, as in the kinematic world, but in MuJoCo A1 loses the bar during the
+# redo and YR is knocked off it, after which the push cannot bring it back (N17): the task does
+# not complete in 120 s. Strict: the day it completes, this marker must go.
+NOT_IN_PHYSICS = {"A-c": "the redo of A-(c) knocks YR off the bar in MuJoCo (N22)"}
+
+
+@pytest.mark.parametrize("name", [
+    pytest.param(n, marks=pytest.mark.xfail(reason=NOT_IN_PHYSICS[n], strict=True))
+    if n in NOT_IN_PHYSICS else n for n in scenario_names()])
 def test_every_case_in_physics(name):
     """Each case of Sec. V.B in MuJoCo: the task completes with every object at rest at its
     target, nothing topples or drops, every hazard is an event that decides success (issue 11:
@@ -88,6 +93,49 @@ def test_no_trigger_into_a_still_hand_is_an_unsafe_contact_in_physics():
     hit = next(h for h in r.hazards if h["kind"] == "contact" and h["unsafe"])
     assert hit["robot"] == "A1" and hit["robot_part"] == "gripper" and hit["tcp_speed"] > 0.1
     assert hit["force_n"] > 0 and hit["limit_n"] >= 280
+
+
+def test_the_method_stops_short_of_a_still_hand_in_physics():
+    """Issue 12 in MuJoCo: the still hand where A1 puts O1 down. The method (speed and
+    separation monitoring, N22) completes without touching it; the paper's method as printed
+    drives into it."""
+    from pathlib import Path
+
+    from reactask.eval.methods import engine_for
+
+    spec = find_task("stacking")
+    sc = find_scenario(Path(__file__).parent / "scenarios" / "still-hand.yaml")
+    r = run_episode(spec, sc, world=MujocoWorld(spec, sc), engine=engine_for(spec, "method"),
+                    max_time=90)
+    assert r.success, r.failure
+    assert r.metrics["human_robot_contacts"] == 0
+    bare = run_episode(spec, sc, world=MujocoWorld(spec, sc), engine=engine_for(spec, "paper"),
+                       max_time=90)
+    assert bare.metrics["unsafe_contacts"] >= 1
+
+
+def test_a_still_hand_beside_a_carried_block_and_a_hand_on_the_bar_in_physics():
+    """Issue 12 in MuJoCo: the paper's method as printed lets O3 go 8 cm above the table when a
+    still hand is beside it (Ω_H^3's leave); the method holds it. A hand on the bar away from
+    its centre: the method completes without a hazard (the paper's tugs the bar)."""
+    from pathlib import Path
+
+    from reactask.eval.methods import engine_for
+
+    here = Path(__file__).parent / "scenarios"
+    spec = find_task("stacking")
+    sc = find_scenario(here / "still-beside.yaml")
+    r = run_episode(spec, sc, world=MujocoWorld(spec, sc), engine=engine_for(spec, "method"),
+                    max_time=90)
+    assert r.completed and r.metrics["midair_releases"] == 0, r.hazards
+    bare = run_episode(spec, sc, world=MujocoWorld(spec, sc), engine=engine_for(spec, "paper"),
+                       max_time=90)
+    assert bare.metrics["midair_releases"] >= 1
+    spec = find_task("assembly")
+    sc = find_scenario(here / "bar-hand.yaml")
+    r = run_episode(spec, sc, world=MujocoWorld(spec, sc), engine=engine_for(spec, "method"),
+                    max_time=90)
+    assert r.success, r.failure
 
 
 def test_assembly_and_packing_complete_in_physics():

@@ -511,6 +511,8 @@ class Engine:
                 if x == k or (wait, x, n) in s.redone:
                     continue
                 rx = s.robots[x]
+                # (an approach that grips its object, waiting to carry it with a partner, is
+                # free too: it opens only if the object stays up without it, the release rule)
                 free = (decisions[x].reason == "done" or rx.between
                         or (rx.j == 1 and decisions[x].waiting))
                 finished = n in rx.completed or n < rx.i or (rx.between and n == rx.i)

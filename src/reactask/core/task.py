@@ -139,8 +139,8 @@ TRIGGER_RANGES: dict[str, tuple[float, float, bool, str, str]] = {
                        "settled while the robots run"),
     "max_human_speed": (0.5, 10.0, False, "m/s", "a faster jump of a tracked pose is a "
                         "tracker fault, never a person"),
-    "stall_release": (0.5, 1e9, False, "s", "robots waiting on one another would give up "
-                      "their waits at once"),
+    "stall_release": (0.5, 1e9, False, "s", "robots waiting on one another would redo "
+                      "finished subtasks for a partner still about to go on"),
 }
 
 
@@ -186,8 +186,9 @@ class TriggerParams:
     onset_distance: float = 0.02
     # m/s: a tracked pose that jumps faster than this (plus JUMP_SLACK) is a tracker fault
     max_human_speed: float = 3.0
-    # s: robots that all wait on one another's r̄ with nobody in the cell give their waits up
-    # after this long (paper-notes N16)
+    # s: robots that all wait on one another's r̄ with nobody in the cell are read as a deadlock
+    # after this long: a finished subtask a wait refers to is done again, or the task is
+    # blocked (paper-notes N16, N22; no wait is ever given up)
     stall_release: float = 2.0
 
     def __post_init__(self) -> None:

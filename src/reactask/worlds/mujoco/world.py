@@ -397,6 +397,10 @@ class MujocoWorld(PeopleWorld):
             then = "close" if grasps_now else None
         elif phase is Phase.MANIPULATE:
             then = "open" if grasping else None
+        elif phase is Phase.APPROACH and grasping and not d.grip:
+            # An approach that had closed on its object (waiting for a partner to carry it)
+            # and is given up for another subtask (N22's redo): open before moving away
+            then = "open"
         else:
             return
         self._settle[name] = {"stage": "move", "aim": aim, "speed": speed, "yaw": yaw,
@@ -464,8 +468,12 @@ class MujocoWorld(PeopleWorld):
             q_cmd, self._ctrl_lo, self._ctrl_hi)
         self.scene.set_gripper(self.data, name, 0.0 if closed else self._opening(st, yaw))
         self._closed[name] = bool(closed)
-        if not closed and self.held[name] is not None:
-            self.scene.detach(self.data, name, self.held[name])
+        held = self.held[name]
+        if held is not None and (not closed or (settle is None and not d.grip and (
+                st is None or st.object != held))):
+            # Open, or on to another subtask's object with a push's "closed" fingers: let go
+            # (seen: an arm that left a gripped bar for a push dragged the bar along)
+            self.scene.detach(self.data, name, held)
             self.held[name] = None
         # The weld goes on as soon as the engine grips, at the relative pose of that moment (the
         # settle then brings the arm to rest): a person who lets go as soon as the robot
