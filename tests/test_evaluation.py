@@ -138,13 +138,15 @@ def test_no_trigger_hits_the_moving_person(kin_ablations):
 
 @pytest.mark.slow
 def test_too_few_features_fail_s_c_in_physics():
-    """Fig. 12 in MuJoCo: with Ω_H^1 (or Ω_H^2) A1 carries O3 on to O1 and the moved O2; the
-    task does not complete. The kinematic world cannot show it (nothing balances there)."""
+    """Fig. 12 in MuJoCo: with Ω_H^1 (or Ω_H^2) A1 carries O3 on to O1 and the moved O2, and
+    objects topple. (Until N22 the task then did not complete; since, the robots finish it with
+    two objects toppled at their targets, measured 2026-12-17: the README says so.) The
+    kinematic world cannot show it (nothing balances there)."""
     pytest.importorskip("mujoco")
     ab = ablations("mujoco", only=["environmental-features"])["ablations"]
     ef = ab["environmental-features"]
-    assert ef["with"]["completed"]
-    assert not ef["without"]["completed"] and not ef["without-f4"]["completed"]
+    assert ef["with"]["completed"] and ef["with"]["toppled_objects"] == 0
+    assert ef["without"]["toppled_objects"] >= 1 and ef["without-f4"]["toppled_objects"] >= 1
 
 
 # -- the engine options themselves -------------------------------------------------------------
