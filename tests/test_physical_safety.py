@@ -330,3 +330,23 @@ def test_release_only_when_supported_or_pulled_over_random_hand_streams():
         p = run_episode(spec, sc, engine=engine_for(spec, "paper"), max_time=90)
         bad_paper += p.metrics["midair_releases"] + p.metrics["tugs"]
     assert bad_paper >= 1
+
+
+def test_an_arm_point_that_is_not_finite_makes_the_person_unknown():
+    """Fail safe on the new input: a tracked hand with a NaN elbow is a doubtful person, present
+    and moving: every robot in HM. Without the check the engine would measure to a NaN segment
+    and stop by the limit (0) only while it is near; the rule stops every robot at once."""
+    spec = find_task("assembly")
+    eng = Engine(spec)
+    home = {r.name: list(r.home) for r in spec.robots}
+    objs = {o.name: o.position for o in spec.objects if o.present}
+    hand = [0.0, 0.6, 0.2]  # far from every arm
+    arm = [[0.0, 0.68, 0.25], [0.0, 0.8, 0.4], [0.1, 0.9, 0.55]]
+    t = 0.0
+    for _ in range(200):
+        t += 0.01
+        tick = eng.step(eng.observation(t, {**home, **objs, "H": hand}, body={"H": arm}))
+    assert all(d.mode is Mode.AM for d in tick.decisions)
+    bad = [arm[0], [math.nan, 0.8, 0.4], arm[2]]
+    tick = eng.step(eng.observation(t + 0.01, {**home, **objs, "H": hand}, body={"H": bad}))
+    assert all(d.mode is Mode.HM and d.reason == "human-unknown" for d in tick.decisions)
