@@ -205,7 +205,6 @@ class Engine:
         self._bases = [r.base for r in spec.robots]
         self._people: list = []  # this tick's (v_h, segments) of the tracked people
         self._people_rows: list[int] = []  # ... and their rows
-        self._ctx: Ctx | None = None  # this tick's geometry
         self.reset()
 
     # -- public API ------------------------------------------------------------------------
@@ -405,7 +404,6 @@ class Engine:
             E = [None if (rs.between or rs.j != 2) else cr.subtasks[rs.i - 1].engage_key
                  for rs, cr in zip(s.robots, m.robots)]
         ctx = Ctx(P, Q, E)
-        self._ctx = ctx
         switches: list[ModeSwitch] = []
         why = "human-unknown" if unknown else "human-moving"
         decisions = tuple(self._robot(k, ctx, t, moving, why, present, bad, switches)
@@ -878,14 +876,13 @@ class Engine:
         rs.cut = Cut(rank, i, j)
         return ModeSwitch(cr.name, t, Mode.AM, "cut-point", f, diag, i, j, i_star)
 
-    def _awaited(self, k: int, rs: RobotState, nxt: int) -> int | None:
+    def _awaited(self, k: int, rs: RobotState, nxt: int, ctx: Ctx) -> int | None:
         """A later subtask of robot ``k`` than ``nxt`` that a partner's manipulation waits on
         now (its held r̄^{i2} refers to it: a hold or a press it cannot leave) and ``k`` has not
         done: done first, since an earlier subtask re-opened by a person (``nxt``) would wait on
         that very partner (N22: an order the conditions allow). A partner waiting in an approach
         is not served first: nothing holds it there."""
         best = None
-        ctx = self._ctx
         for m, (cm, other) in enumerate(zip(self.model.robots, self.state.robots)):
             if (m == k or other.between or other.j != 2 or other.mode is not Mode.AM
                     or not other.waiting):
@@ -1030,7 +1027,7 @@ class Engine:
                 if (nxt is not None and rs.redo is None and self.options.separation
                         and nxt < max(rs.activated, default=0)):
                     # (a subtask it had gone past: re-opened by a person)
-                    later = self._awaited(k, rs, nxt)
+                    later = self._awaited(k, rs, nxt, ctx)
                     if later is not None:
                         nxt = later
                 home = cr.home if c == 0 else cr.subtasks[c - 1].home
