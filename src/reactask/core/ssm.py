@@ -123,8 +123,8 @@ def speed_limit(parts: list[Part], people, p: SafetyParams, exempt=None,
 
     ``exempt(person index, point)``: True where the hand-over exception applies (a hand holding
     out the object the robot is to take): there the limit is never below
-    ``safety.contact_speed``, so the gripper may close on the object, slowly. Not finite
-    geometry gives 0 (fail safe)."""
+    :data:`HANDOVER_SHARE` of ``safety.contact_speed``, so the gripper may close on the object,
+    slowly. Not finite geometry gives 0 (fail safe)."""
     limit = math.inf
     best = math.inf
     for n, (v_h, segs) in enumerate(people):
