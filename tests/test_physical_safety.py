@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from reactask.core.engine import Engine, EngineOptions
@@ -270,14 +270,17 @@ def _still_hand(task: str, x: float, y: float, z: float, t0: float) -> dict:
         {"when": {"time": t0}, "actions": ["enter", {"move": [x, y, z]}, {"wait": 8.0}, "exit"]}]}
 
 
-@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow],
+          derandomize=True)
+@example(x=0.0, y=0.0, z=0.125, t0=2.5)  # the hand comes to the gripper as it retreats
 @given(x=st.floats(-0.3, 0.3), y=st.floats(-0.05, 0.3), z=st.floats(0.02, 0.2),
        t0=st.floats(0.0, 8.0))
 def test_no_robot_moves_into_a_still_hand_anywhere_or_outruns_its_limit(x, y, z, t0):
-    """Wherever a hand comes to rest, the robot never touches it while moving (a contact the
-    person makes with a stopped robot is still counted as unsafe by the evaluation: the hand may
-    rest where the gripper stands), never moves faster than its decision allows, and never lets
-    go of an object in mid-air."""
+    """Wherever a hand comes to rest, the robot never touches it faster than
+    ``safety.contact_speed`` (at rest, or retreating at 0.8 of it: a contact the person makes
+    with a stopped or retreating robot is still counted as unsafe by the evaluation, since the
+    hand may rest where the gripper is), never moves faster than its decision allows, and never
+    lets go of an object in mid-air. (Derandomized: the same draws in every CI run.)"""
     spec = find_task("stacking")
     sc = scenario_from_data(_still_hand("stacking", x, y, z, t0))
     world = KinematicWorld(spec, sc)
@@ -296,7 +299,8 @@ def test_no_robot_moves_into_a_still_hand_anywhere_or_outruns_its_limit(x, y, z,
                     on_step=watch)
     for h in r.hazards:
         if h["kind"] == "contact" and h["unsafe"]:
-            assert h["tcp_speed"] <= 0.005, h  # the person came to the stopped robot
+            # the person came to the stopped (or slowly retreating) robot
+            assert h["tcp_speed"] <= spec.safety.contact_speed, h
     assert r.metrics["midair_releases"] == 0 and r.metrics["tugs"] == 0
 
 

@@ -14,7 +14,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .geometry import box_distance
+from .geometry import box_distance, segment_distance
 from .model import (ENGAGE_HYSTERESIS, FAR_AWAY, CompiledRobot, CompiledSubtask, Ctx, TaskModel,
                     rotate)
 from .monitor import environmental_features, monitor_at
@@ -150,15 +150,6 @@ class EngineState:
     blocked: tuple[tuple[str, str, tuple[str, ...]], ...] | None = None
     redone: set = field(default_factory=set)  # (wait, robot, subtask) redos already asked for
     arms: list = field(default_factory=list)  # per human: (time, averaged arm points) or None
-
-
-def _point_segment(p: Sequence[float], a: Sequence[float], b: Sequence[float]) -> float:
-    """Distance from point ``p`` to segment ``a``-``b``."""
-    ab = (b[0] - a[0], b[1] - a[1], b[2] - a[2])
-    n = ab[0] * ab[0] + ab[1] * ab[1] + ab[2] * ab[2]
-    u = 0.0 if n == 0 else max(0.0, min(1.0, ((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]
-                                              + (p[2] - a[2]) * ab[2]) / n))
-    return math.dist(p, (a[0] + u * ab[0], a[1] + u * ab[1], a[2] + u * ab[2]))
 
 
 def _numbers(what: str, value: Any, n: int) -> list[float]:
@@ -409,7 +400,7 @@ class Engine:
         decisions = tuple(self._robot(k, ctx, t, moving, why, present, bad, switches)
                           for k in range(m.n_robots))
         if m.n_robots > 1:
-            self._stall(decisions, ctx, t, present or moving or bool(bad))
+            self._stall(decisions, t, present or moving or bool(bad))
             if s.blocked is not None:
                 decisions = tuple(d._replace(reason="blocked") if d.waiting and not d.reason
                                   and d.mode is Mode.AM else d for d in decisions)
@@ -453,7 +444,7 @@ class Engine:
             raise ObservationError(f"time must increase: {t} after {self.state.time}")
         return t
 
-    def _stall(self, decisions: tuple[Decision, ...], ctx: Ctx, t: float, busy: bool) -> None:
+    def _stall(self, decisions: tuple[Decision, ...], t: float, busy: bool) -> None:
         """N16, N22: robots that all wait on each other's r̄ wait forever. When nobody is in
         the cell and every robot has stood in an r̄ wait (or is done) for
         ``trigger.stall_release`` seconds, the waits are read as a wait-for graph: a wait
@@ -482,7 +473,7 @@ class Engine:
                     s.stalled_since = t
                 elif t - s.stalled_since >= self._trig.stall_release:
                     s.stalled_since = None
-                    self._unblock(decisions, waits, ctx)
+                    self._unblock(decisions, waits)
                 return
         s.stalled_since = None
         s.blocked = None
@@ -495,7 +486,7 @@ class Engine:
             return rs.gate_refs
         return cr.subtasks[rs.i - 1].rbar_refs[rs.j - 1]
 
-    def _unblock(self, decisions: tuple[Decision, ...], waits: list[int], ctx: Ctx) -> None:
+    def _unblock(self, decisions: tuple[Decision, ...], waits: list[int]) -> None:
         s = self.state
         names = self.model.robot_names
         redo = False
@@ -598,19 +589,21 @@ class Engine:
 
     # -- physical safety (EngineOptions.separation, paper-notes N22) -----------------------
 
-    def _hand_on(self, o: int, ctx: Ctx) -> bool:
-        """A tracked hand touches object row ``o``: within ``tolerances.contact`` of its box."""
+    def _hands_on(self, o: int, ctx: Ctx) -> list[bool]:
+        """Per tracked person (``_people`` order): their hand touches object row ``o``, within
+        ``tolerances.contact`` of its box."""
         P = ctx.P
         p = P[o]
         if p is FAR_AWAY:
-            return False
+            return [False] * len(self._people_rows)
         q = ctx.Q[o] if ctx.Q is not None else None
         size = self._sizes[o]
         c = self._tol.contact
-        for h in self._people_rows:
-            if box_distance(P[h], p, q, size) <= c:
-                return True
-        return False
+        return [box_distance(P[h], p, q, size) <= c for h in self._people_rows]
+
+    def _hand_on(self, o: int, ctx: Ctx) -> bool:
+        """Some tracked hand touches object row ``o`` (:meth:`_hands_on`)."""
+        return any(self._hands_on(o, ctx))
 
     def _load(self, rs: RobotState, ctx: Ctx, x) -> tuple | None:
         """The held object as a capsule along its longest side (a, b, radius), or None."""
@@ -652,17 +645,11 @@ class Engine:
         exempt = None
         if not rs.between and rs.j in (1, 2):
             st = self.model.robots[k].subtasks[rs.i - 1]
-            if st.grasps and ctx.P[st.obj] is not FAR_AWAY:
-                o = st.obj
-                p = ctx.P[o]
-                q = ctx.Q[o] if ctx.Q is not None else None
-                size = self._sizes[o]
-                c = self._tol.contact
-                rows = self._people_rows
-                P = ctx.P
-
-                def exempt(n: int, _pt, p=p, q=q, size=size, c=c) -> bool:
-                    return box_distance(P[rows[n]], p, q, size) <= c
+            if st.grasps:
+                on = self._hands_on(st.obj, ctx)
+                if any(on):
+                    def exempt(n: int, _pt, on=on) -> bool:
+                        return on[n]
         parts = robot_parts(self._bases[k], x, self._load(rs, ctx, x))
         return speed_limit(parts, self._people, self.spec.safety, exempt, u)[0]
 
@@ -761,7 +748,7 @@ class Engine:
                     continue
                 v = self.state.humans[h].motion.speed
                 v_h = max(v, sp.human_speed_floor) if math.isfinite(v) else sp.hand_speed
-                d = _point_segment(p, base, tcp) - SSM_BODY
+                d = segment_distance(p, p, base, tcp) - SSM_BODY
                 s_p = protective_separation(v_h, r.speed, sp)
                 if d - s_p < sep - need:
                     sep, need = d, s_p
