@@ -239,19 +239,41 @@ def test_h_e_keeps_a_robot_in_hm_while_the_other_agents_work_for_it():
     assert sw.features == (0, 0, 1, 0) and sw.cut_phase == 3  # fix done: leave
 
 
-def test_cut_points_run_in_chronological_order():
-    spec = TaskSpec(name="order", robots=(
+def _two_cut_points(related: bool) -> TaskSpec:
+    # A2's leave reads A1's subtask (a condition that always holds): that relates the two.
+    leave = CollabTerm("at_target(A1.1) or off_target(A1.1)", until=True) if related else None
+    return TaskSpec(name="order", robots=(
         RobotSpec("A1", home=HOME1, subtasks=(SubtaskSpec("C", target=(0.2, 0.1, 0.02)),)),
-        RobotSpec("A2", home=HOME2, subtasks=(SubtaskSpec("B", target=(0.3, 0.0, 0.02)),))),
+        RobotSpec("A2", home=HOME2, subtasks=(SubtaskSpec("B", target=(0.3, 0.0, 0.02),
+                                                          leave=leave),))),
         objects=(ObjectSpec("B", (0.0, 0.2, 0.02)), ObjectSpec("C", (0.1, 0.2, 0.02))))
-    drv = Driver(spec)
+
+
+def _cut_back(drv: "Driver"):
     drv.tick()  # both start approaching at t = 0.01 ...
     drv.engine.state.robots[1].first_entry[(1, 1)] = 0.5  # ... say A2 started later
     drv.tick(H=(0.5, 0.6, 0.3))
     for _ in range(60):
         t = drv.tick(H=None)
         if t.switches:
-            break
+            return t
+    raise AssertionError("no cut-point")
+
+
+def test_cut_points_of_unrelated_robots_do_not_wait_for_each_other():
+    # N11 as amended by issue 12: no condition connects A1 and A2, so A2 cuts back at once.
+    drv = Driver(_two_cut_points(related=False))
+    assert drv.engine.model.related == (frozenset({0}), frozenset({1}))
+    t = _cut_back(drv)
+    assert all(s.cut_phase == 1 for s in t.switches)
+    assert not drv.d(t, "A2").waiting and drv.d(t, "A2").reason == ""
+
+
+def test_cut_points_run_in_chronological_order():
+    spec = _two_cut_points(related=True)
+    drv = Driver(spec)
+    assert drv.engine.model.related == (frozenset({0, 1}),) * 2
+    t = _cut_back(drv)
     assert {s.agent for s in t.switches} == {"A1", "A2"}
     assert all(s.cut_phase == 1 for s in t.switches)
     a1, a2 = drv.d(t, "A1"), drv.d(t, "A2")

@@ -25,6 +25,7 @@ from hypothesis import strategies as st
 
 from reactask.core.engine import Engine, EngineOptions
 from reactask.core.geometry import box_distance
+from reactask.core.model import TaskModel
 from reactask.core.ssm import allowed_speed, person_segments, robot_parts, speed_limit
 from reactask.core.task import SafetyParams
 from reactask.core.types import Mode
@@ -263,6 +264,80 @@ def test_a_deadlock_no_redo_ends_is_reported_blocked():
     assert {b[2] for b in eng.state.blocked} == {("A2.1",), ("A1.1",)}
 
 
+def _heavy(spec, name: str, mass: float):
+    return dataclasses.replace(spec, objects=tuple(
+        dataclasses.replace(o, mass=mass) if o.name == name else o for o in spec.objects))
+
+
+def test_an_object_too_heavy_to_hand_over_is_never_let_go_to_a_hand():
+    """Sec. V.D: S-(f)'s person takes O4 from A1's gripper and pulls it to its target. Light
+    (the default mass of a 4 cm block, 0.17 kg), A1 yields; at 5 kg (> safety.release_mass, 2
+    kg) it keeps its grip, still, whatever the hand does, and places O4 itself once the hand has
+    gone. The person's pull against the still grip is measured, as a tug by the person."""
+    spec = find_task("stacking")
+    sc = find_scenario("S-f")
+    o4 = next(o for o in spec.objects if o.name == "O4")
+    assert o4.weight == pytest.approx(0.1728) and spec.safety.release_mass == 2.0
+    for mass, gives in ((None, True), (5.0, False)):
+        s = _heavy(spec, "O4", mass)
+        seen = []
+
+        def watch(obs, tick, eng):
+            d = tick.decisions[0]
+            o = obs.positions[eng.model.index["O4"]]
+            on = box_distance(obs.positions[eng.model.index["H"]], o, None, o4.size) <= spec.tolerances.contact
+            seen.append((d.reason, d.grip, on, d.subtask))
+
+        r = run_episode(s, sc, engine=Engine(s), on_step=watch, max_time=90)
+        assert r.completed and r.metrics["midair_releases"] == 0
+        opened_on_hand = any(on and not grip and sub == 4 for _, grip, on, sub in seen)
+        assert opened_on_hand is gives
+        assert ("too-heavy" in {why for why, *_ in seen}) is not gives
+        tugs = [h for h in r.hazards if h["kind"] == "tug"]
+        if gives:
+            assert not tugs
+        else:
+            assert tugs and all(h["reason"].startswith("H pulled O4") for h in tugs)
+
+
+def _three_arm(chronological: bool):
+    """tests/scenarios/unrelated-arm.yaml on tests/tasks/three-arm.yaml; with
+    ``chronological`` every robot's cut-point waits for every earlier one (N11 before issue 12:
+    the rule removed)."""
+    sc = find_scenario("tests/scenarios/unrelated-arm.yaml")
+    spec = find_task("tests/tasks/three-arm.yaml")
+    eng = Engine(spec)
+    if chronological:
+        eng.model.related = (frozenset(range(3)),) * 3
+    waited = {"A1": 0.0, "A2": 0.0, "A3": 0.0}
+
+    def watch(obs, tick, eng):
+        for d in tick.decisions:
+            if d.reason == "cut-point-order":
+                waited[d.agent] += 0.01
+
+    return run_episode(spec, sc, engine=eng, on_step=watch), waited
+
+
+def test_cut_points_wait_only_for_robots_the_conditions_relate():
+    """Item 7: A1 and A2 build a stack together, A3 sorts its own blocks; a person passes while
+    A1 and A3 carry. A2 still waits for A1's earlier cut-point (its approach reads A1.1), A3
+    does not; the chronological order of every robot would keep A3 idle for A1's carry."""
+    assert TaskModel(find_task("tests/tasks/three-arm.yaml")).related == (
+        frozenset({0, 1}), frozenset({0, 1}), frozenset({2}))
+    r, waited = _three_arm(chronological=False)
+    assert r.success, r.failure
+    cuts = {s.agent: s.cut_phase for s in r.mode_switches if s.reason == "cut-point"}
+    assert cuts == {"A1": 2, "A2": 2, "A3": 2}
+    assert waited["A3"] == 0.0 and waited["A2"] > 0.5
+    old, old_waited = _three_arm(chronological=True)
+    assert old.success and old_waited["A3"] > 0.5
+    # the idle time it saves: A3's wait, and the cell's cycle
+    assert old.metrics["idle_time"]["A3"] - r.metrics["idle_time"]["A3"] == pytest.approx(
+        old_waited["A3"], abs=0.05)
+    assert old.sim_time - r.sim_time > 0.5
+
+
 # -- 4. properties over random still hands ------------------------------------------------------
 
 def _still_hand(task: str, x: float, y: float, z: float, t0: float) -> dict:
@@ -354,3 +429,80 @@ def test_an_arm_point_that_is_not_finite_makes_the_person_unknown():
     bad = [arm[0], [math.nan, 0.8, 0.4], arm[2]]
     tick = eng.step(eng.observation(t + 0.01, {**home, **objs, "H": hand}, body={"H": bad}))
     assert all(d.mode is Mode.HM and d.reason == "human-unknown" for d in tick.decisions)
+
+
+# -- 6. zones: "never reach across" ------------------------------------------------------------
+
+def test_segment_and_box_by_hand():
+    from reactask.core.geometry import in_aabb, segment_hits_aabb
+
+    lo, hi = (0.2, -1.0, 0.0), (1.0, 1.0, 1.0)
+    assert in_aabb((0.2, 0.0, 0.5), lo, hi) and not in_aabb((0.19, 0.0, 0.5), lo, hi)
+    # from x = 0 to x = 0.3 at z = 0.5: enters at x = 0.2
+    assert segment_hits_aabb((0.0, 0.0, 0.5), (0.3, 0.0, 0.5), lo, hi)
+    # the same way 1 m too high passes over it, and one along x = 0.1 never reaches it
+    assert not segment_hits_aabb((0.0, 0.0, 1.5), (0.3, 0.0, 1.5), lo, hi)
+    assert not segment_hits_aabb((0.1, -0.5, 0.5), (0.1, 0.5, 0.5), lo, hi)
+    # diagonal that clips the corner (0.2, 1.0): at x = 0.2, y = 1.0 exactly
+    assert segment_hits_aabb((0.0, 0.8, 0.5), (0.4, 1.2, 0.5), lo, hi)
+    assert not segment_hits_aabb((0.0, 0.9, 0.5), (0.4, 1.3, 0.5), lo, hi)
+
+
+def _zoned_spec(zone=((0.18, -1.0, -0.1), (1.0, 1.0, 1.5))):
+    from reactask.core import ObjectSpec, RobotSpec, SubtaskSpec, TaskSpec
+
+    return TaskSpec(name="zones", robots=(
+        RobotSpec("A1", home=(-0.3, -0.1, 0.3), base=(-0.4, -0.3, 0.0), subtasks=(
+            SubtaskSpec("B", target=(-0.1, 0.1, 0.02)),)),
+        RobotSpec("A2", home=(0.3, -0.1, 0.3), base=(0.4, -0.3, 0.0), zone=zone, subtasks=(
+            SubtaskSpec("C", target=(0.1, 0.1, 0.02)),)),
+    ), objects=(ObjectSpec("B", (0.3, 0.2, 0.02)), ObjectSpec("C", (0.5, 0.2, 0.02))))
+
+
+def test_a_robot_is_never_sent_into_another_arms_zone():
+    """B lies on A2's side (a person put it there): A1 waits where it is ("zone") instead of
+    reaching across; without the rule it goes for B."""
+    for zone, why in ((((0.18, -1.0, -0.1), (1.0, 1.0, 1.5)), "zone"), (None, "")):
+        spec = _zoned_spec(zone)
+        eng = Engine(spec)
+        objs = {"B": (0.3, 0.2, 0.02), "C": (0.5, 0.2, 0.02)}
+        for n in range(60):
+            tick = eng.step(eng.observation(n * 0.01, {"A1": (-0.3, -0.1, 0.3),
+                                                       "A2": (0.3, -0.1, 0.3), **objs},
+                                            humans={"H": "absent"}))
+        a1 = tick.decisions[0]
+        assert a1.mode is Mode.AM and a1.reason == why
+        if zone is not None:
+            assert a1.waiting and a1.target == (-0.3, -0.1, 0.3)
+        else:
+            assert a1.target == pytest.approx((0.3, 0.2, 0.02))
+        assert tick.decisions[1].reason == ""  # A2 works in its own zone
+
+
+def test_packing_zones_keep_each_arm_on_its_side_over_random_people():
+    """The packing task's zones: over the Monte-Carlo's interventions no TCP of A1 is ever in
+    A2's zone or the reverse (N16's old stall release had A1 press c3 on A2's side), and the
+    zones cost these people nothing: every episode completes. (Without the stall release the
+    conditions alone keep these draws on their sides; the rule itself is pinned above.)"""
+    from reactask.core.geometry import in_aabb
+    from reactask.eval.interventions import draw_intervention
+
+    spec = find_task("packing")
+    zones = {r.name: r.zone for r in spec.robots}
+    assert all(z is not None for z in zones.values())
+    rng = np.random.default_rng(3)
+    for kind in ("move_away", "take_over", "hand_over", "move_away"):
+        _, data = draw_intervention(spec, rng, kind)
+        world = KinematicWorld(spec, scenario_from_data(data))
+        inside = []
+
+        def watch(obs, tick, eng, world=world):
+            for r in spec.robots:
+                for other, (lo, hi) in zones.items():
+                    if other != r.name and in_aabb(world.ee[r.name], lo, hi):
+                        inside.append((round(obs.time, 2), r.name, other))
+
+        r = run_episode(spec, scenario_from_data(data), world=world, max_time=120,
+                        on_step=watch)
+        assert not inside, (kind, inside[:3])
+        assert r.completed, (kind, r.failure)

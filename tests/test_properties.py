@@ -24,9 +24,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from startup import clear_start
-from reactask.core import (CoefficientMatrix, Engine, MatrixError, Mode, ObjectSpec, Observation,
-                           Phase, Presence, RobotSpec, SubtaskSpec, TaskSpec, TriggerParams,
-                           builtin_matrix)
+from reactask.core import (CoefficientMatrix, CollabTerm, Engine, MatrixError, Mode, ObjectSpec,
+                           Observation, Phase, Presence, RobotSpec, SubtaskSpec, TaskSpec,
+                           TriggerParams, builtin_matrix)
 from reactask.core.trigger import HumanMotion, RateEstimator
 from reactask.eval.runner import run_episode
 from reactask.specs import find_scenario, find_task
@@ -405,11 +405,14 @@ def test_unperturbed_replay_makes_phases_advance(task):
 
 
 def _two_arms() -> TaskSpec:
-    """Two arms, one pick-and-place each, no collaboration terms."""
+    """Two arms, one pick-and-place each; A2's leave reads A1's subtask (a condition that
+    always holds), which relates them: their cut-points are ordered (N11)."""
+    leave = CollabTerm("at_target(A1.1) or off_target(A1.1)", until=True)
     return TaskSpec(
         name="two-arms",
         robots=(RobotSpec("A1", (-0.2, -0.1, 0.3), (SubtaskSpec("P", (-0.1, 0.0, 0.02)),)),
-                RobotSpec("A2", (0.2, -0.1, 0.3), (SubtaskSpec("Q", (0.1, 0.0, 0.02)),))),
+                RobotSpec("A2", (0.2, -0.1, 0.3), (SubtaskSpec("Q", (0.1, 0.0, 0.02),
+                                                               leave=leave),))),
         objects=(ObjectSpec("P", (-0.2, 0.2, 0.02)), ObjectSpec("Q", (0.2, 0.2, 0.02))),
     )
 

@@ -114,7 +114,9 @@ robots:
         approach: {until: "c(A1, 5)"}
 """
 
-BASES = {"stacking": STACKING, "assembly": ASSEMBLY}
+# the shipped packing spec as it is (its zones)
+PACKING = (Path(__file__).parent.parent / "src/reactask/specs/tasks/packing.yaml").read_text()
+BASES = {"stacking": STACKING, "assembly": ASSEMBLY, "packing": PACKING}
 
 
 def line_of(text: str, snippet: str) -> int:
@@ -273,6 +275,23 @@ CASES = [
     ("safety-not-a-number", "stacking", "reaction: {matrix: 3}\n",
      "reaction: {matrix: 3}\nsafety: {stop_decel: fast}\n", "safety:", "safety.stop_decel",
      ["expected a number"]),
+    # Sec. V.D (issue 12): what a robot may let go of to a person
+    ("safety-release-mass-unsafe", "stacking", "reaction: {matrix: 3}\n",
+     "reaction: {matrix: 3}\nsafety: {release_mass: 30}\n", "safety:", "safety.release_mass",
+     ["30 is outside the safe range [0, 25] kg"]),
+    ("object-mass-not-positive", "stacking", "color: yellow}", "color: yellow, mass: -1}",
+     "  O3: {", "objects.O3.mass", ["expected a positive number, got -1"]),
+    # zones (issue 12): a box per arm that the other arms never enter
+    ("zone-upside-down", "packing", "    speed: 0.3\n    zone: {min: [-1.0,",
+     "    speed: 0.3\n    zone: {min: [1.0,", "    zone: {min: [1.0,", "robots.A1.zone",
+     ["min [1.0, -1.0, -0.1] must be below max [-0.18, 1.0, 1.5] on every axis"]),
+    ("zone-missing-corner", "packing", "zone: {min: [-1.0, -1.0, -0.1], max: [-0.18, 1.0, 1.5]}",
+     "zone: {min: [-1.0, -1.0, -0.1]}", "    zone: {min: [-1.0, -1.0, -0.1]}", "robots.A1.zone",
+     ["missing field 'max'"]),
+    ("zone-holds-another-arms-target", "packing", "max: [-0.18, 1.0, 1.5]}",
+     "max: [0.1, 1.0, 1.5]}", "target: [0.0, 0.02, 0.01]\n        label: fix c1",
+     "robots.A2.subtasks[1].target",
+     ["[0.0, 0.02, 0.01] lies in A1's zone (robots.A1.zone): A2 may not go there"]),
     ("tolerance-engage-unsafe", "stacking", "tolerances: {engage: 0.01,",
      "tolerances: {engage: 0.5,", "tolerances:", "tolerances.engage",
      ["0.5 is outside the safe range (0, 0.05] m",

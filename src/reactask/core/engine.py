@@ -14,7 +14,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .geometry import box_distance, segment_distance
+from .geometry import box_distance, in_aabb, segment_distance, segment_hits_aabb
 from .model import (ENGAGE_HYSTERESIS, FAR_AWAY, CompiledRobot, CompiledSubtask, Ctx, TaskModel,
                     rotate)
 from .monitor import environmental_features, monitor_at
@@ -193,6 +193,11 @@ class Engine:
         self._matrix = spec.reaction
         self._support = SupportModel(m)
         self._sizes = {m.index[o.name]: o.size for o in spec.objects}
+        self._zones = [(k, r.zone[0], r.zone[1]) for k, r in enumerate(spec.robots)
+                       if r.zone is not None]
+        # objects a robot never lets go of to a person (Sec. V.D; safety.release_mass)
+        self._heavy = frozenset(m.index[o.name] for o in spec.objects
+                                if o.weight > spec.safety.release_mass)
         self._bases = [r.base for r in spec.robots]
         self._people: list = []  # this tick's (v_h, segments) of the tracked people
         self._people_rows: list[int] = []  # ... and their rows
@@ -562,7 +567,8 @@ class Engine:
                     return self._hold(k, cr, rs, ctx, "human-contributing")
             else:
                 rs.watch = None
-            return self._safe(k, cr, rs, ctx, d, t, switches) if sep else d
+            return self._zoned(k, rs, ctx, self._safe(k, cr, rs, ctx, d, t, switches)
+                               if sep else d)
         if rs.stop is None:  # stopped since the start: hold where it is now
             p = ctx.P[cr.idx]
             rs.stop = tuple(p) if p is not FAR_AWAY else None
@@ -585,9 +591,26 @@ class Engine:
         switches.append(self._cut_point(k, cr, rs, ctx, t))
         d = self._progress(k, cr, rs, ctx, t)
         rs.waiting = d.waiting
-        return self._safe(k, cr, rs, ctx, d, t, switches) if sep else d
+        return self._zoned(k, rs, ctx, self._safe(k, cr, rs, ctx, d, t, switches) if sep else d)
 
     # -- physical safety (EngineOptions.separation, paper-notes N22) -----------------------
+
+    def _zoned(self, k: int, rs: RobotState, ctx: Ctx, d: Decision) -> Decision:
+        """An AM decision whose target lies in, or whose way passes through, a zone the spec
+        gives to another arm (``robots.*.zone``) waits where it is instead (reason "zone"); a
+        TCP already inside such a zone (pushed there) may leave it."""
+        if not self._zones or d.mode is not Mode.AM or d.target is None:
+            return d
+        x = ctx.P[k]
+        here = tuple(x) if x is not FAR_AWAY else None
+        for m, lo, hi in self._zones:
+            if m == k:
+                continue
+            if in_aabb(d.target, lo, hi) or (here is not None and not in_aabb(here, lo, hi)
+                                             and segment_hits_aabb(here, d.target, lo, hi)):
+                rs.waiting = True
+                return d._replace(waiting=True, target=here, reason="zone")
+        return d
 
     def _hands_on(self, o: int, ctx: Ctx) -> list[bool]:
         """Per tracked person (``_people`` order): their hand touches object row ``o``, within
@@ -684,7 +707,12 @@ class Engine:
         if rs.holding is not None and x is not FAR_AWAY:
             o = rs.holding[0]
             on = self._hand_on(o, ctx)
-            if on and self._pulled(rs, ctx, x):
+            if on and o in self._heavy:
+                # Too heavy to give a person (Sec. V.D): whatever the hand does, the gripper
+                # stays closed and still; the person lets go, or helps carry nothing.
+                rs.grip = True
+                d = d._replace(waiting=True, target=here, grip=True, reason="too-heavy")
+            elif on and self._pulled(rs, ctx, x):
                 rs.holding = None
                 rs.grip = False
                 rs.yielded = o
@@ -799,6 +827,7 @@ class Engine:
     def _hold(self, k: int, cr: CompiledRobot, rs: RobotState, ctx: Ctx, reason: str
               ) -> Decision:
         if (self.options.separation and rs.holding is not None and ctx.P[k] is not FAR_AWAY
+                and rs.holding[0] not in self._heavy
                 and self._hand_on(rs.holding[0], ctx) and self._pulled(rs, ctx, ctx.P[k])):
             # A hand pulls what the stopped gripper holds: let go (no tug), and do not take it
             # back while a hand is on it.
@@ -996,11 +1025,13 @@ class Engine:
             if rs.between or rs.i != cut.i or rs.j != cut.j:
                 rs.cut = None
             else:
-                # Wait for an earlier cut-point only while that robot is moving to do it: one
-                # held by r̄ may be waiting for this very robot (paper-notes N11).
+                # Wait for an earlier cut-point only of a robot the collaboration conditions
+                # relate to this one, and only while that robot is moving to do it: one held by
+                # r̄ may be waiting for this very robot (paper-notes N11).
+                related = self.model.related[k]
                 for m, other in enumerate(self.state.robots):
                     oc = other.cut
-                    if (m != k and oc is not None and oc.rank < cut.rank
+                    if (m != k and m in related and oc is not None and oc.rank < cut.rank
                             and other.mode is Mode.AM and not other.waiting):
                         return Decision(cr.name, Mode.AM, rs.i, _PHASES[rs.j], True,
                                         rs.stop, rs.grip, "cut-point-order", False)

@@ -72,3 +72,27 @@ def box_distance(p: Sequence[float], centre: Sequence[float], q: Sequence[float]
     ey = max(abs(dy) - size[1] / 2, 0.0)
     ez = max(abs(dz) - size[2] / 2, 0.0)
     return math.sqrt(ex * ex + ey * ey + ez * ez)
+
+
+def in_aabb(p: Sequence[float], lo: Sequence[float], hi: Sequence[float]) -> bool:
+    """Point ``p`` inside (or on) the axis-aligned box [lo, hi]."""
+    return all(lo[a] <= p[a] <= hi[a] for a in range(3))
+
+
+def segment_hits_aabb(p: Sequence[float], q: Sequence[float], lo: Sequence[float],
+                      hi: Sequence[float]) -> bool:
+    """The segment p-q passes through the axis-aligned box [lo, hi] (slab test)."""
+    t0, t1 = 0.0, 1.0
+    for a in range(3):
+        d = q[a] - p[a]
+        if abs(d) < 1e-12:
+            if p[a] < lo[a] or p[a] > hi[a]:
+                return False
+            continue
+        u, v = (lo[a] - p[a]) / d, (hi[a] - p[a]) / d
+        if u > v:
+            u, v = v, u
+        t0, t1 = max(t0, u), min(t1, v)
+        if t0 > t1:
+            return False
+    return True

@@ -249,6 +249,8 @@ class TaskModel:
         self.uses_contact = False  # some r̄ asks whether a robot is engaged with a point
         self._refs: set | None = None  # subtasks the term being compiled refers to
         self.last_refs: frozenset = frozenset()
+        self._named: set[int] = set()  # robots a term names (far(A2, O1), ...)
+        self._links: list[set[int]] = [set() for _ in spec.robots]  # robot -> robots its r̄ read
         tol = spec.tolerances
         self.tol = tol
         self.bounds = cell_bounds(spec)
@@ -273,6 +275,35 @@ class TaskModel:
                 start_fn, start_deps, start_refs = _to_fn(tree), frozenset(deps), self.last_refs
             self.robots.append(CompiledRobot(r.name, k, r.home, subs, start_fn, start_deps,
                                              start_refs=start_refs))
+        self.related = self._relate(spec)
+
+    def _relate(self, spec: "TaskSpec") -> tuple[frozenset[int], ...]:
+        """Per robot, the robots its collaboration conditions connect it to (itself included):
+        the connected component of "an r̄ of one names the other or one of its subtasks", and of
+        "both handle the same object". Cut-points are ordered only within one (paper-notes N11).
+        """
+        n = self.n_robots
+        parent = list(range(n))
+
+        def find(a: int) -> int:
+            while parent[a] != a:
+                parent[a] = parent[parent[a]]
+                a = parent[a]
+            return a
+
+        def join(a: int, b: int) -> None:
+            parent[find(a)] = find(b)
+
+        for k, linked in enumerate(self._links):
+            for m in linked:
+                join(k, m)
+        handled: dict[str, int] = {}
+        for k, r in enumerate(spec.robots):
+            for s in r.subtasks:
+                for name in (s.object, s.relative_to):
+                    if name is not None:
+                        join(k, handled.setdefault(name, k))
+        return tuple(frozenset(m for m in range(n) if find(m) == find(k)) for k in range(n))
 
     # -- compilation -----------------------------------------------------------------------
 
@@ -316,8 +347,10 @@ class TaskModel:
                                         f"{e.column + 1}: {e.message}") from None
         deps: set[int] = set()
         self._refs = set()
+        self._named = set()
         compiled = self._compile(tree, k, deps, path, term.text)
         self.last_refs = frozenset(self._refs)
+        self._links[k] |= {m for m, _ in self._refs} | self._named
         self._refs = None
         if term.until:
             compiled = ("not", compiled)
@@ -421,6 +454,8 @@ class TaskModel:
                 raise _RefError("this task has no human")
         elif agent in self.index and self.index[agent] < self.n_robots + len(self.human_names):
             idxs = [self.index[agent]]
+            if idxs[0] < self.n_robots:
+                self._named.add(idxs[0])
         else:
             raise _RefError(f"{agent!r} is not a robot or a human of this task")
         leaves = []
@@ -480,6 +515,8 @@ class TaskModel:
         if len(parts) == 1 and parts[0] in self.index:
             a = self.index[parts[0]]
             deps.add(a)
+            if a < self.n_robots:
+                self._named.add(a)
             return _point(a, (0.0, 0.0, 0.0)), None
         raise _RefError(f"{ref!r} is not an object, object.handle, ROBOT.i, robot or human")
 

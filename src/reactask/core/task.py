@@ -214,7 +214,14 @@ SAFETY_RANGES: dict[str, tuple[float, float, bool, str, str]] = {
     "hand_speed": (1.6, 5.0, False, "m/s", "ISO 13855's hand speed is 2.0 m/s"),
     "robot_mass": (0.1, 1000.0, False, "kg", "the moving mass of the arm, for the force "
                    "estimate of ISO/TS 15066 Annex A"),
+    "release_mass": (0.0, 25.0, False, "kg", "ISO 11228-1's reference mass for a lift by a "
+                     "person is 25 kg"),
 }
+
+# kg/m^3: the density of an object whose ``mass`` the spec does not give (aluminium): heavier
+# than the plastic, wood and cardboard of the shipped cells, so that an unstated mass errs
+# toward "too heavy to hand to a person" (Sec. V.D; paper-notes N22).
+DEFAULT_DENSITY = 2700.0
 
 
 @dataclass(frozen=True)
@@ -239,6 +246,9 @@ class SafetyParams:
     body_speed: float = 1.6  # m/s: an untracked person (ISO 13855)
     hand_speed: float = 2.0  # m/s: an untracked hand within reach (ISO 13855)
     robot_mass: float = 15.0  # kg: moving mass of one arm with its gripper (UR5e-class)
+    # kg: a robot never lets go of a heavier object to a person (Sec. V.D "robots should not
+    # release the object if it is too heavy"): a one-hand take at arm's length, our choice.
+    release_mass: float = 2.0
 
     def __post_init__(self) -> None:
         _set_ranges(self, "safety", SAFETY_RANGES, _number)
@@ -274,15 +284,27 @@ class ObjectSpec:
     size: Vec3 = (0.04, 0.04, 0.04)
     color: str = "gray"
     shape: str = "box"
+    mass: float | None = None  # kg; None: the box's volume at DEFAULT_DENSITY
 
     def __post_init__(self) -> None:
         p = f"objects.{self.name}"
+        if self.mass is not None:
+            m = _positive(f"{p}.mass", self.mass)
+            _in_range(f"{p}.mass", m, 0.0, 1000.0, True, "kg", "no cell's arms carry more")
+            object.__setattr__(self, "mass", m)
         object.__setattr__(self, "position", _vec(f"{p}.position", self.position))
         object.__setattr__(self, "orientation", _quat(f"{p}.orientation", self.orientation))
         object.__setattr__(self, "size", _vec(f"{p}.size", self.size))
         object.__setattr__(
             self, "handles",
             {str(k): _vec(f"{p}.handles.{k}", v) for k, v in dict(self.handles).items()})
+
+    @property
+    def weight(self) -> float:
+        """kg: ``mass``, or the box's volume at :data:`DEFAULT_DENSITY` when it is not given."""
+        if self.mass is not None:
+            return self.mass
+        return DEFAULT_DENSITY * self.size[0] * self.size[1] * self.size[2]
 
 
 @dataclass(frozen=True)
@@ -325,9 +347,22 @@ class RobotSpec:
     start: CollabTerm | None = None  # r̄^{03}: the condition to start the first subtask (Eq. 5)
     base: Vec3 | None = None  # where the arm is mounted (for worlds and plots)
     speed: float = 0.25  # m/s: end-effector speed a world may use
+    # (min, max) corners of the box the spec gives this arm: no other arm's TCP is sent into
+    # it, nor through it (the packing task's "never reach across"; paper-notes N22)
+    zone: tuple[Vec3, Vec3] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "home", _vec(f"robots.{self.name}.home", self.home))
+        if self.zone is not None:
+            p = f"robots.{self.name}.zone"
+            try:
+                lo, hi = self.zone
+            except (TypeError, ValueError):
+                raise SpecError(p, "expected {min: [x, y, z], max: [x, y, z]}") from None
+            lo, hi = _vec(f"{p}.min", lo), _vec(f"{p}.max", hi)
+            if not all(a < b for a, b in zip(lo, hi)):
+                raise SpecError(p, f"min {list(lo)} must be below max {list(hi)} on every axis")
+            object.__setattr__(self, "zone", (lo, hi))
         if self.base is not None:
             object.__setattr__(self, "base", _vec(f"robots.{self.name}.base", self.base))
         object.__setattr__(self, "speed", _positive(f"robots.{self.name}.speed", self.speed))
@@ -390,10 +425,33 @@ class TaskSpec:
                     have = ", ".join(sorted(objects[s.object].handles)) or "none"
                     raise SpecError(f"{p}.handle", f"object {s.object!r} has no handle "
                                     f"{s.handle!r} (it has: {have})")
+        self._check_zones()
         # Name resolution and expression checks happen when compiling.
         from .model import TaskModel
 
         TaskModel(self)
+
+    def _check_zones(self) -> None:
+        """No robot's own home, way home or fixed target lies in a zone given to another arm:
+        the robot could never do its task."""
+        from .geometry import in_aabb
+
+        zoned = [(r.name, r.zone) for r in self.robots if r.zone is not None]
+        for r in self.robots:
+            points = [(f"robots.{r.name}.home", r.home)]
+            for i, s in enumerate(r.subtasks, start=1):
+                p = f"robots.{r.name}.subtasks[{i}]"
+                if s.home is not None:
+                    points.append((f"{p}.home", s.home))
+                if s.relative_to is None:
+                    points.append((f"{p}.target", s.target))
+            for other, (lo, hi) in zoned:
+                if other == r.name:
+                    continue
+                for path, pt in points:
+                    if in_aabb(pt, lo, hi):
+                        raise SpecError(path, f"{list(pt)} lies in {other}'s zone "
+                                              f"(robots.{other}.zone): {r.name} may not go there")
 
     @property
     def n_agents(self) -> int:

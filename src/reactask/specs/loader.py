@@ -247,7 +247,7 @@ def _matrix(v: Any, path: str) -> CoefficientMatrix:
 
 def _object(name: str, v: Any, path: str) -> ObjectSpec:
     d = _fields(v, path, {"position", "orientation", "handles", "present", "size", "color",
-                          "shape"}, {"position"})
+                          "shape", "mass"}, {"position"})
     handles = d.get("handles") or {}
     if not isinstance(handles, dict):
         raise SpecError(_join(path, "handles"), "expected a mapping name: [x, y, z]")
@@ -262,6 +262,8 @@ def _object(name: str, v: Any, path: str) -> ObjectSpec:
         kw["color"] = _str(d["color"], _join(path, "color"))
     if "shape" in d:
         kw["shape"] = _str(d["shape"], _join(path, "shape"))
+    if "mass" in d:
+        kw["mass"] = d["mass"]
     return ObjectSpec(**kw)
 
 
@@ -287,7 +289,8 @@ def _subtask(v: Any, path: str) -> SubtaskSpec:
 
 
 def _robot(name: str, v: Any, path: str) -> RobotSpec:
-    d = _fields(v, path, {"home", "base", "speed", "start", "subtasks"}, {"home", "subtasks"})
+    d = _fields(v, path, {"home", "base", "speed", "start", "subtasks", "zone"},
+                {"home", "subtasks"})
     subs = d["subtasks"]
     if not isinstance(subs, list) or not subs:
         raise SpecError(_join(path, "subtasks"), "expected a non-empty list of subtasks")
@@ -301,6 +304,9 @@ def _robot(name: str, v: Any, path: str) -> RobotSpec:
         kw["base"] = d["base"]
     if "speed" in d:
         kw["speed"] = d["speed"]
+    if "zone" in d:
+        z = _fields(d["zone"], _join(path, "zone"), {"min", "max"}, {"min", "max"})
+        kw["zone"] = (z["min"], z["max"])
     return RobotSpec(**kw)
 
 

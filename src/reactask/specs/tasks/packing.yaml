@@ -27,6 +27,9 @@ workspace:
 # links met in physics, and with arm-arm collision avoidance the two blocked each other.)
 # A fix point is on top of the segment (2 cm above its axis): the closed fingertips press it
 # down from above. c1 and c2 wait on A1's side, c3 on A2's side.
+# "Never reach across" is written as a zone per arm (robots.*.zone): each side of the table beyond
+# the box belongs to its arm, and the other arm is never sent into it or through it, whatever a
+# person or a redo does to the order (paper-notes N22).
 objects:
   c1: {position: [-0.34, 0.24, 0.01], size: [0.24, 0.02, 0.02], color: red, shape: cable,
        handles: {grip: [-0.08, 0.0, 0.0], fix: [0.08, 0.0, 0.02]}}
@@ -39,6 +42,7 @@ robots:
     base: [-0.40, -0.30, 0.0]
     home: [-0.25, -0.12, 0.30]
     speed: 0.3
+    zone: {min: [-1.0, -1.0, -0.1], max: [-0.18, 1.0, 1.5]}
     subtasks:
       - object: c1
         handle: grip
@@ -68,6 +72,7 @@ robots:
     base: [0.40, -0.30, 0.0]
     home: [0.25, -0.12, 0.30]
     speed: 0.3
+    zone: {min: [0.18, -1.0, -0.1], max: [1.0, 1.0, 1.5]}
     start: {until: "at_target(A1.1) and c(A1, 1)"}
     subtasks:
       - object: c1
