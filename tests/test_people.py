@@ -77,7 +77,10 @@ def test_a_person_reacts_to_what_they_see_after_their_reaction_time():
     # an open gripper at the object is not "on" it; a world that shows nothing never triggers
     spec, h2 = _person(steps)
     objs2, t = _objects(spec), 0.0
-    for _ in range(400):
+    for _ in range(200):
+        h2.step(t, 0.01, (), objs2, [far])
+        t += 0.01
+    for _ in range(200):
         h2.step(t, 0.01, (), objs2, [on._replace(closed=False)])
         t += 0.01
     assert h2.held is not None
@@ -193,3 +196,79 @@ def test_the_ssm_tests_fail_without_the_rule(monkeypatch):
     monkeypatch.setattr(Engine, "_ssm_step", lambda self, P, unknown: None)
     with pytest.raises(AssertionError):
         test_ssm_stops_a_robot_for_a_still_hand_within_the_protective_distance_only()
+
+
+# -- keeping out of the way of the robots a person sees (issue 12) ------------------------------
+
+def _gap(h, robots):
+    from reactask.worlds.bodies import arm_body
+
+    bodies = [arm_body(h._bases[r.name], r.tcp) for r in robots]
+    return h._clearance(h.pos, bodies)
+
+
+def test_a_reach_waits_clear_of_a_robot_in_its_way_and_goes_on_when_it_has_gone():
+    """O2 (-0.12, 0.22) with A1's stopped gripper 8 cm above its side toward the person: the
+    hand never comes within CLEAR of the arm on its way (FINAL_CLEAR at the end), backs off and
+    waits still; once the arm has gone it takes O2. Without the rule it runs into the gripper."""
+    from reactask.worlds import human
+
+    steps = [{"actions": ["enter", {"move": "O2"}, {"grasp": "O2"}, "exit"]}]
+    spec, h = _person(steps)
+    objs = _objects(spec)
+    inway = [RobotSeen("A1", (-0.12, 0.30, 0.06), False, 0.0, None)]
+    gone = [RobotSeen("A1", (0.0, -0.12, 0.3), False, 0.0, None)]
+    t, gaps, still = 0.0, [], 0
+    while t < 6.0:
+        before = list(h.pos)
+        h.step(t, 0.01, (), objs, inway)
+        t += 0.01
+        if h.inside:
+            gaps.append(_gap(h, inway))
+            still += before == h.pos
+    assert h.held is None and min(gaps) >= human.FINAL_CLEAR and still > 300
+    while h.held is None and t < 12.0:
+        h.step(t, 0.01, (), objs, gone)
+        t += 0.01
+    assert h.held is not None and h.held[0] == "O2"
+    # the rule removed: the same reach touches the gripper
+    spec, h = _person(steps)
+    h._robot_bodies = lambda skip: []
+    objs = _objects(spec)
+    t, gaps = 0.0, []
+    while t < 6.0 and h.held is None:
+        h.step(t, 0.01, (), objs, inway)
+        t += 0.01
+        gaps.append(_gap(h, inway))
+    assert min(gaps) <= 0.005
+
+
+def test_a_reach_for_an_object_a_robot_keeps_in_the_way_is_given_up():
+    from reactask.worlds import human
+
+    steps = [{"actions": ["enter", {"move": "O2"}, {"grasp": "O2"}, {"wait": 1.0}, "exit"]}]
+    spec, h = _person(steps)
+    objs = _objects(spec)
+    inway = [RobotSeen("A1", (-0.12, 0.30, 0.06), False, 0.0, None)]
+    t = 0.0
+    while not h.done and t < 20.0:
+        h.step(t, 0.01, (), objs, inway)
+        t += 0.01
+    assert h.done and ("gave up" in [a for _, _, a in h.log])
+    gave = next(tt for tt, _, a in h.log if a == "gave up")
+    assert gave >= human.GIVE_UP
+    assert objs["O2"] == list(next(o for o in spec.objects if o.name == "O2").position)
+
+
+def test_a_person_takes_an_object_out_of_the_gripper_that_holds_it():
+    """A take-over: the hand goes to the gripper holding the object (the one exception)."""
+    steps = [{"actions": ["enter", {"move": "O2"}, {"grasp": "O2"}]}]
+    spec, h = _person(steps)
+    objs = _objects(spec)
+    o2 = objs["O2"]
+    holding = [RobotSeen("A1", tuple(o2), True, 0.0, "O2")]
+    t = 0.0
+    while h.held is None and t < 5.0:
+        h.step(t, 0.01, (), objs, holding)
+        t += 0.01
+    assert h.held is not None and h.held[0] == "O2" and t < 3.0

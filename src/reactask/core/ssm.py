@@ -152,8 +152,14 @@ def speed_limit(parts: list[Part], people, p: SafetyParams, exempt=None,
                 if exempt is not None and hand:
                     q = (ha[0] + t * (hb[0] - ha[0]), ha[1] + t * (hb[1] - ha[1]),
                          ha[2] + t * (hb[2] - ha[2]))
-                    if exempt(n, q):
-                        allowed = max(allowed, HANDOVER_SHARE * p.contact_speed)
+                    floor = HANDOVER_SHARE * p.contact_speed
+                    if exempt(n, q) and allowed < floor:
+                        # Closing on the object in the hand: a contact's speed is the whole
+                        # relative speed, not its part toward the hand (a gripper that comes in
+                        # at a slant would touch the palm at its full speed).
+                        if floor / frac < limit:
+                            limit = floor / frac
+                        continue
                 if allowed <= 0.0:
                     # Within S_p even standing still: no step toward the person, and a retreat (or
                     # a move along them) no faster than a contact may be. Whether a step comes

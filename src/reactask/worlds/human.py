@@ -8,6 +8,7 @@ from typing import NamedTuple, Sequence
 from ..core.task import HumanSpec, SpecError, TaskSpec
 from ..core.types import Decision
 from ..specs.scenario import Action, Scenario, Trigger, resolve_point
+from .bodies import Body, TableTop, arm_body, closest_parts, person_body
 from .motion import step_toward
 
 DEFAULT_START = (0.0, 0.8, 0.25)
@@ -18,6 +19,26 @@ GRIPPER_ON = 0.02  # m past an object's half size: a closed gripper this close i
 # around it, not in it (paper-notes N22: with the palm point at the object's centre, a gripper
 # that closes on a handed-over object could not miss the person's forearm)
 GRIP_GAP = 0.04
+# The person keeps out of the way of the robot arms they see (what they see: the arms where they
+# are, not what the engine will do). m: the gap a reach keeps between the person's arm and a
+# robot arm; a step that would come closer is not taken: the hand backs off to BACK_OFF and waits
+# there, still, until its whole way on is clear, and after GIVE_UP s of waiting a reach for an
+# object is given up (the person leaves), any other move goes on (a contact it then makes is
+# measured like any other). A robot at the object the person reaches for or carries (holding it,
+# or its gripper on it) is the exception: that is a hand-over or a take-over (paper-notes N22).
+CLEAR = 0.03
+# m: within FINAL_REACH of where it goes, a hand comes as close as the object needs, and never
+# closer to a robot than FINAL_CLEAR (twice the evaluation's contact gap)
+FINAL_CLEAR = 0.01
+FINAL_REACH = 0.06
+BACK_OFF = 0.10
+GIVE_UP = 8.0
+WAY_STEP = 0.02  # m: how finely the way on is checked
+LOOK_EVERY = 10  # ticks: how often a waiting person looks for a way on
+# a way around: a way point beside the straight way (m to either side), or over it
+VIA_OFFSETS = (0.0, 0.15, -0.15, 0.3, -0.3)
+VIA_RISE = 0.15
+VIA_TOP = 0.5  # m above the table: as high as a reach goes
 
 
 class RobotSeen(NamedTuple):
@@ -63,14 +84,28 @@ class ScriptedHuman:
         self._seen_since: float | None = None  # when the step's conditions first held
         self._gave_up = False  # running the step's ``otherwise`` actions
         self._from: list[float] = []  # a minimum-jerk move's start
+        self._table = TableTop.of(spec.workspace)
+        self._bases = {r.name: r.base for r in spec.robots}
+        self._seen: Sequence[RobotSeen] | None = None  # this tick's view of the robots
+        self._grip_dir: tuple[float, float] | None = None  # the side this reach takes an object
+        self._blocked = 0.0  # s this move has waited for a robot in its way
+        self._waiting = False  # backing off / waiting for a robot to get out of the way
+        self._via: list[float] | None = None  # a way point around a robot in the way
+        self._looked = 0  # ticks since a waiting person last looked for a way on
+        self._detour = False  # the move left its straight line: go on at constant speed
 
-    def grip_offset(self, name: str, o: Sequence[float]) -> list[float]:
+    def grip_offset(self, name: str, o: Sequence[float],
+                    toward: tuple[float, float] | None = None) -> list[float]:
         """Where object ``name`` at ``o`` is relative to the palm point of a hand that holds it:
-        beyond the palm, away from the person (horizontally, from where they stand)."""
+        beyond the palm, away from the person (horizontally, from where they stand), or with
+        the palm on the side ``toward`` (a horizontal unit vector from the object)."""
         size = next(x.size for x in self.spec.objects if x.name == name)
-        ux, uy = self.start[0] - o[0], self.start[1] - o[1]
-        n = math.hypot(ux, uy)
-        ux, uy = (ux / n, uy / n) if n > 1e-9 else (0.0, 1.0)
+        if toward is None:
+            ux, uy = self.start[0] - o[0], self.start[1] - o[1]
+            n = math.hypot(ux, uy)
+            ux, uy = (ux / n, uy / n) if n > 1e-9 else (0.0, 1.0)
+        else:
+            ux, uy = toward
         # where the ray from the centre toward the person leaves the box, then the gap
         exits = [size[a] / 2 / abs(u) for a, u in ((0, ux), (1, uy)) if abs(u) > 1e-9]
         reach = min(exits) + GRIP_GAP
@@ -147,6 +182,7 @@ class ScriptedHuman:
         """Advance the script by ``dt`` from ``t``: ``decisions`` serve the scripting triggers
         (agent/subtask/phase/mode), ``seen`` what the person sees (``sees``)."""
         before = list(self.pos)
+        self._seen = seen
         self._step(t, dt, decisions, objects, seen)
         d = [a - b for a, b in zip(self.pos, before)]
         self.speed = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) ** 0.5 / dt if dt > 0 else 0.0
@@ -192,6 +228,11 @@ class ScriptedHuman:
         self.a = a
         self.t_action = t
         self._from = list(self.pos)
+        self._grip_dir = None
+        self._blocked = 0.0
+        self._waiting = False
+        self._via = None
+        self._detour = False
         act = self._actions()[a]
         self.log.append((round(t, 6), self.k + 1, act.kind))
         # Instant actions take effect when they begin.
@@ -215,36 +256,180 @@ class ScriptedHuman:
             if not self.inside:
                 self.inside = True
             goal = resolve_point(self.spec, act.arg, objects)
-            if self.held is None and isinstance(act.arg, str) and act.arg in objects:
-                # To an object, to take it: the palm goes beside it (GRIP_GAP)
-                off = self.grip_offset(act.arg, goal)
+            to_object = self.held is None and isinstance(act.arg, str) and act.arg in objects
+            if to_object:
+                # To an object, to take it: the palm goes beside it (GRIP_GAP), on a side clear
+                # of the robots the person sees, chosen as the reach begins.
+                if self._grip_dir is None:
+                    self._grip_dir = self._clear_side(act.arg, goal)
+                off = self.grip_offset(act.arg, goal, self._grip_dir)
                 goal = [goal[i] - off[i] for i in range(3)]
             if self.held is not None:
                 # Moving a held object to a point means putting the object there.
                 off = self.held[1]
                 if isinstance(act.arg, list) or str(act.arg).endswith(".target"):
                     goal = [goal[i] - off[i] for i in range(3)]
-            return self._move(goal, speed, t, dt)
+            # the object the hand goes to (an object, or one of its handles) or carries
+            near = (self.held[0] if self.held is not None
+                    else str(act.arg).split(".")[0] if isinstance(act.arg, str) else None)
+            done = self._move(goal, speed, t, dt, near, objects)
+            if self._blocked >= GIVE_UP:
+                if to_object:
+                    self._give_up(t, objects)
+                    return False
+                if self.held is None:
+                    return True  # a hand to hold a point holds where it waited
+                self._blocked = -math.inf  # carrying: it goes on
+            return done
         if act.kind == "wait":
             return t - self.t_action >= float(act.arg) - 1e-9
         if act.kind == "exit":
             self.held = None
-            arrived = self._move(self.start, speed, t, dt)
+            arrived = self._move(self.start, speed, t, dt, objects=objects)
+            if self._blocked >= GIVE_UP:
+                self._blocked = -math.inf  # out it goes, whatever is in the way
             if arrived:
                 self.inside = False
             return arrived
         return True
 
-    def _move(self, goal: Sequence[float], speed: float, t: float, dt: float) -> bool:
+    def _move(self, goal: Sequence[float], speed: float, t: float, dt: float,
+              near: str | None = None, objects=None) -> bool:
         """One tick of a move toward ``goal`` (which may itself move): at ``speed`` throughout,
-        or along a minimum-jerk profile from where the move began, ``speed`` at its peak."""
-        if self.motion != "minimum_jerk":
-            self.pos, arrived = step_toward(self.pos, goal, speed * dt)
-            return arrived
-        a = self._from
-        d = math.dist(a, goal)
-        duration = max(1.875 * d / speed, 2 * dt)
-        tau = (t + dt - self.t_action) / duration
-        s = minimum_jerk(tau)
-        self.pos = [a[i] + s * (goal[i] - a[i]) for i in range(3)]
-        return tau >= 1.0
+        or along a minimum-jerk profile from where the move began, ``speed`` at its peak; out
+        of the way of the robots the person sees, except one at object ``near`` (the one the
+        hand goes to take, or carries): see :data:`CLEAR`."""
+        robots = self._robot_bodies(self._skip(near, objects)) if self._blocked >= 0 else []
+        if self._waiting:
+            self._blocked += dt
+            self._looked += 1
+            if self._looked >= LOOK_EVERY:
+                # look again: is the way on clear now, straight or around the robot?
+                self._looked = 0
+                via = None if self._leg_clear(self.pos, goal, robots) else \
+                    self._find_via(goal, robots)
+                if via is not None or self._leg_clear(self.pos, goal, robots):
+                    self._waiting, self._detour = False, True
+                    self._via = via
+            if self._waiting:
+                c = self._clearance(self.pos, robots)
+                if c < BACK_OFF:
+                    self._back_off(speed * dt, robots, c)
+                return False
+        aim = self._via if self._via is not None else goal
+        if self.motion != "minimum_jerk" or self._detour:
+            nxt, arrived = step_toward(self.pos, aim, speed * dt)
+        else:
+            a = self._from
+            d = math.dist(a, goal)
+            duration = max(1.875 * d / speed, 2 * dt)
+            tau = (t + dt - self.t_action) / duration
+            s = minimum_jerk(tau)
+            nxt, arrived = [a[i] + s * (goal[i] - a[i]) for i in range(3)], tau >= 1.0
+        if robots:
+            c_next = self._clearance(nxt, robots)
+            need = FINAL_CLEAR if math.dist(nxt, goal) <= FINAL_REACH else CLEAR
+            if c_next < need and c_next < self._clearance(self.pos, robots) - 1e-6:
+                self._waiting, self._via, self._looked = True, None, LOOK_EVERY
+                self._blocked += dt
+                return False
+        self.pos = nxt
+        if self._via is not None and arrived:
+            self._via = None
+            return False
+        return arrived
+
+    def _give_up(self, t: float, objects) -> None:
+        """A reach that waited :data:`GIVE_UP` s for a robot in its way: the person leaves (the
+        step's ``exit``), taking nothing."""
+        acts = self._actions()
+        rest = [n for n in range(self.a + 1, len(acts)) if acts[n].kind == "exit"]
+        self.log.append((round(t, 6), self.k + 1, "gave up"))
+        if rest:
+            self._begin(rest[0], t, objects)
+        else:
+            self._finish_step(t)
+
+    # -- keeping out of the robots' way -------------------------------------------------------
+
+    def _robot_bodies(self, skip: frozenset[str]) -> list[Body]:
+        if not self.inside:
+            return []
+        return [arm_body(self._bases.get(r.name), r.tcp) for r in (self._seen or ())
+                if r.name not in skip]
+
+    def _clearance(self, hand: Sequence[float], robots: list[Body]) -> float:
+        """The gap (m) between this person's body with the palm at ``hand`` and the robots."""
+        if not robots:
+            return math.inf
+        me = person_body(hand, self.start, self._table)
+        return min(closest_parts(me, rb, 0.0)[0] for rb in robots)
+
+    def _back_off(self, step: float, robots: list[Body], c: float) -> None:
+        """One step back (toward where the person stands, up, or straight away from the
+        nearest gripper), the one that opens the gap most; none if none does."""
+        p = self.pos
+        ways = [step_toward(p, self.start, step)[0], [p[0], p[1], p[2] + step]]
+        r = min(self._seen or (), key=lambda r: math.dist(r.tcp, p), default=None)
+        if r is not None:
+            away, _ = step_toward(p, [2 * p[i] - r.tcp[i] for i in range(3)], step)
+            ways.append(away)
+        best = max(ways, key=lambda q: self._clearance(q, robots))
+        if self._clearance(best, robots) > c:
+            self.pos = best
+
+    def _leg_clear(self, a: Sequence[float], b: Sequence[float], robots: list[Body]) -> bool:
+        """The straight way from ``a`` to ``b`` keeps :data:`CLEAR` from every robot
+        (:data:`FINAL_CLEAR` in its last :data:`FINAL_REACH`)."""
+        n = max(1, int(math.dist(a, b) / WAY_STEP))
+        for k in range(1, n + 1):
+            q = [a[i] + k / n * (b[i] - a[i]) for i in range(3)]
+            need = FINAL_CLEAR if math.dist(q, b) <= FINAL_REACH else CLEAR
+            if self._clearance(q, robots) < need:
+                return False
+        return True
+
+    def _find_via(self, goal: Sequence[float], robots: list[Body]):
+        """A way point around (beside or over) the robots in the way, both legs of the way
+        through it clear; the shortest such way, or None."""
+        p = self.pos
+        dx, dy = goal[0] - p[0], goal[1] - p[1]
+        n = math.hypot(dx, dy)
+        side = (-dy / n, dx / n) if n > 1e-9 else (1.0, 0.0)
+        mid = [(p[i] + goal[i]) / 2 for i in range(3)]
+        top = self._table.top + VIA_TOP
+        vias = []
+        for off in VIA_OFFSETS:
+            for z in (mid[2], min(top, max(p[2], goal[2]) + VIA_RISE)):
+                vias.append([mid[0] + off * side[0], mid[1] + off * side[1], z])
+        vias.sort(key=lambda v: math.dist(p, v) + math.dist(v, goal))
+        for v in vias:
+            if self._clearance(v, robots) >= CLEAR and self._leg_clear(p, v, robots) \
+                    and self._leg_clear(v, goal, robots):
+                return v
+        return None
+
+    def _skip(self, near: str | None, objects) -> frozenset[str]:
+        """The robots that hold object ``near`` (a take-over: the hand goes to the gripper)."""
+        if near is None or not self._seen:
+            return frozenset()
+        return frozenset(r.name for r in self._seen if r.holding == near)
+
+    def _clear_side(self, name: str, o: Sequence[float]) -> tuple[float, float] | None:
+        """The side of object ``name`` the palm takes it from: the one toward the person
+        unless a robot arm is in the way there, then the nearest side that is clear."""
+        if not self._seen:
+            return None
+        robots = self._robot_bodies(self._skip(name, {name: list(o)}))
+        if not robots:
+            return None
+        ux, uy = self.start[0] - o[0], self.start[1] - o[1]
+        n = math.hypot(ux, uy)
+        ux, uy = (ux / n, uy / n) if n > 1e-9 else (0.0, 1.0)
+        sides = [(ux, uy), (-uy, ux), (uy, -ux), (-ux, -uy)]
+        for s in sides:
+            off = self.grip_offset(name, o, s)
+            if self._clearance([o[0] - off[0], o[1] - off[1], o[2] - off[2]],
+                               robots) >= FINAL_CLEAR:
+                return s
+        return None

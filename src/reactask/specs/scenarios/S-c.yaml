@@ -5,7 +5,7 @@ description: The person moves O2 off its target while A1 carries O3 onto O1 and 
 steps:
   - when: {agent: A1, subtask: 3, phase: manipulate}
     actions:
-      - wait: 0.6          # A1 has carried O3 part of the way
+      - wait: 0.1          # A1 has just lifted O3 (N22: out of the way of a hand going to O2)
       - enter
       - move: O2
       - grasp: O2

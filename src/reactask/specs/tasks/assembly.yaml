@@ -19,7 +19,9 @@
 #   r̄_2^0 = [0 0 1(o_1^2 at target) ∧ 1(A1 home)]    -> start once A1's block is on the bar
 #   r̄_2^1 = [0 0 1(A1 at o_1^3) ∧ 1(o_1^3 at target)]-> S1 leave until A1 holds the bar
 #   r̄_2^3 = [c(o_1^5) 0 0]                           -> approach until A1 has the bar's left end
-# The pushed blocks' targets are given in the bar's frame, so they stay met when the bar moves.
+# The blocks' targets are given in the bar's frame, so they stay met when the bar moves: placed
+# where the bar lies (within its own tolerance), not where it was meant to lie, and the push
+# along the bar has no sideways error left that it could not correct (issue 12).
 # The arches are 3.3 cm tall, so that the roof is 1 mm over the bar when they stand on the
 # table and rests on it when the bar is lifted: their place relative to the bar is the same.
 name: assembly
@@ -60,7 +62,8 @@ robots:
         label: lay bar
       - object: YL
         pattern: pick-and-place
-        target: [-0.10, 0.0, 0.0165]
+        relative_to: bar
+        target: [-0.10, 0.0, 0.0065]
         label: place YL on the bar
         leave: {until: "at_target(A2.1) and at_home(A2.1)"}
       - object: bar
@@ -87,7 +90,8 @@ robots:
     subtasks:
       - object: YR
         pattern: pick-and-place
-        target: [0.10, 0.0, 0.0165]
+        relative_to: bar
+        target: [0.10, 0.0, 0.0065]
         label: place YR
         leave: {until: "near(A1, A1.3) and at_target(A1.3)"}
       - {object: YR, handle: push, pattern: push, relative_to: bar, target: [0.03, 0.0, 0.0065],
