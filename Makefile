@@ -25,9 +25,7 @@ test-fast: setup
 demo: setup
 	mkdir -p out
 	$(BIN)/reactask run stacking --png out/stacking-am.png
-	@# S-c completes with a hazard the evaluation sees (the person's hand on the stopped gripper
-	@# when taking the block over): exit status 3, the demo goes on.
-	$(BIN)/reactask run stacking --scenario S-c --png out/stacking-S-c.png || test $$? -eq 3
+	$(BIN)/reactask run stacking --scenario S-c --png out/stacking-S-c.png
 	$(BIN)/reactask report --out out/report --episodes 20
 	@echo "charts: out/stacking-am.png out/stacking-S-c.png; report: out/report/index.html"
 

@@ -31,8 +31,11 @@ tugs
 order violations
     A robot beginning a phase while the spec's condition for it is false, evaluated on the
     ground truth: manipulate while r̄^{i1} holds it in approach, leave while r̄^{i2} holds it
-    in manipulate (unless a person holds the object: they took its manipulation over), a subtask's approach while the gate before it (the start condition, or the
-    previous subtask's r̄^{3}) holds it. (The spec has no zones yet, so no zone violations.)
+    in manipulate (unless a person took that manipulation over: they hold the object, or their
+    palm is within ``tolerances.contact`` of the point the robot engages), a subtask's approach
+    while the gate before it (the start condition, or the previous subtask's r̄^{3}) holds it.
+    Zones (``robots.*.zone``) are kept by the engine's decisions; a TCP in another arm's zone
+    is not counted here (tests/test_physical_safety.py checks it on the ground truth).
     The conditions read the observation the engine stepped on (robots and objects are ground
     truth there in both worlds) with the people's true hands in place of the tracked ones.
 """
@@ -418,6 +421,13 @@ class HazardMonitor:
                 continue
             if ctx is None:
                 ctx = self._truth_ctx(truth, obs)
+            if phase is Phase.LEAVE:
+                # ... or their palm is where the robot engages the object (a hold, a press
+                # taken over: the person holds it there without a grasp)
+                eng = cr.subtasks[i - 1].engage(ctx)
+                if any(p.inside and math.dist(p.hand, eng) <= self.spec.tolerances.contact
+                       for p in truth.people):
+                    continue
             if fn(ctx):
                 self.events.append(Hazard(
                     "order_violation", t, f"{d.agent} began {phase.label} of subtask {i} "

@@ -425,12 +425,16 @@ class _Draw:
     def bases_still(self, f: Frame, obj: str) -> bool:
         """Whether the objects that ``obj``'s targets are relative to (YL, YR on the bar) are
         where they were when ``obj`` was first placed. Once the bar is on its frame, a block
-        taken off it cannot be put back by any subtask of the task (they thread it on the bar
-        where it was laid): such a move is not one the robots could be asked to undo."""
+        taken off it cannot be put back by a subtask that threads it on the bar where it was
+        laid: such a move is not one the robots could be asked to undo. (A placement given in
+        the base's frame can: then always True.)"""
         bases = {st.relative_to for r in self.spec.robots for st in r.subtasks
                  if st.object == obj and st.relative_to}
         if not bases:
             return True
+        if any(st.object == obj and st.relative_to and st.pattern.grasps
+               for r in self.spec.robots for st in r.subtasks):
+            return True  # a placement in the base's frame puts it back wherever the base is
         first = min((self.nom.first.get((r.name, i, "leave"), math.inf)
                      for r in self.spec.robots for i, st in enumerate(r.subtasks, start=1)
                      if st.object == obj and not st.relative_to), default=math.inf)

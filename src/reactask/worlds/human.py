@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple, Sequence
 
+from ..core.geometry import box_distance
 from ..core.task import HumanSpec, SpecError, TaskSpec
 from ..core.types import Decision
 from ..specs.scenario import Action, Scenario, Trigger, resolve_point
@@ -31,6 +32,7 @@ CLEAR = 0.03
 # closer to a robot than FINAL_CLEAR (twice the evaluation's contact gap)
 FINAL_CLEAR = 0.01
 FINAL_REACH = 0.06
+HANDOVER_NEAR = 0.15  # m: an open gripper this close to the object a person carries comes for it
 BACK_OFF = 0.10
 GIVE_UP = 8.0
 WAY_STEP = 0.02  # m: how finely the way on is checked
@@ -87,6 +89,8 @@ class ScriptedHuman:
         self._table = TableTop.of(spec.workspace)
         self._bases = {r.name: r.base for r in spec.robots}
         self._seen: Sequence[RobotSeen] | None = None  # this tick's view of the robots
+        self._last_tcp: dict[str, tuple[float, float, float]] = {}  # ... and the last tick's
+        self._toward: dict[str, bool] = {}  # each gripper is not going away from the load
         self._grip_dir: tuple[float, float] | None = None  # the side this reach takes an object
         self._blocked = 0.0  # s this move has waited for a robot in its way
         self._waiting = False  # backing off / waiting for a robot to get out of the way
@@ -183,6 +187,7 @@ class ScriptedHuman:
         (agent/subtask/phase/mode), ``seen`` what the person sees (``sees``)."""
         before = list(self.pos)
         self._seen = seen
+        self._watch(objects, seen)
         self._step(t, dt, decisions, objects, seen)
         d = [a - b for a, b in zip(self.pos, before)]
         self.speed = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) ** 0.5 / dt if dt > 0 else 0.0
@@ -261,7 +266,7 @@ class ScriptedHuman:
                 # To an object, to take it: the palm goes beside it (GRIP_GAP), on a side clear
                 # of the robots the person sees, chosen as the reach begins.
                 if self._grip_dir is None:
-                    self._grip_dir = self._clear_side(act.arg, goal)
+                    self._grip_dir = self._clear_side(act.arg, goal, objects)
                 off = self.grip_offset(act.arg, goal, self._grip_dir)
                 goal = [goal[i] - off[i] for i in range(3)]
             if self.held is not None:
@@ -352,20 +357,34 @@ class ScriptedHuman:
 
     # -- keeping out of the robots' way -------------------------------------------------------
 
-    def _robot_bodies(self, skip: frozenset[str]) -> list[Body]:
+    def _robot_bodies(self, skip: frozenset[str]) -> list[tuple[Body, bool]]:
+        """The arms the person sees, each with whether the hand may touch it (the arm that
+        holds the object the hand goes to take or carries: a take-over; the rest of the
+        person's arm keeps clear of it all the same)."""
         if not self.inside:
             return []
-        return [arm_body(self._bases.get(r.name), r.tcp) for r in (self._seen or ())
-                if r.name not in skip]
+        return [(arm_body(self._bases.get(r.name), r.tcp), r.name in skip)
+                for r in (self._seen or ())]
 
-    def _clearance(self, hand: Sequence[float], robots: list[Body]) -> float:
+    def _clearance(self, hand: Sequence[float], robots: list[tuple[Body, bool]]) -> float:
         """The gap (m) between this person's body with the palm at ``hand`` and the robots."""
         if not robots:
             return math.inf
         me = person_body(hand, self.start, self._table)
-        return min(closest_parts(me, rb, 0.0)[0] for rb in robots)
+        arm = None
+        best = math.inf
+        for rb, hand_may in robots:
+            if hand_may:
+                if arm is None:
+                    keep = [n for n, part in enumerate(me.parts) if part != "hand"]
+                    arm = Body(tuple(me.parts[n] for n in keep), tuple(me.a[n] for n in keep),
+                               tuple(me.b[n] for n in keep), tuple(me.r[n] for n in keep))
+                best = min(best, closest_parts(arm, rb, 0.0)[0])
+            else:
+                best = min(best, closest_parts(me, rb, 0.0)[0])
+        return best
 
-    def _back_off(self, step: float, robots: list[Body], c: float) -> None:
+    def _back_off(self, step: float, robots: list[tuple[Body, bool]], c: float) -> None:
         """One step back (toward where the person stands, up, or straight away from the
         nearest gripper), the one that opens the gap most; none if none does."""
         p = self.pos
@@ -374,11 +393,12 @@ class ScriptedHuman:
         if r is not None:
             away, _ = step_toward(p, [2 * p[i] - r.tcp[i] for i in range(3)], step)
             ways.append(away)
+        ways = [q for q in ways if q[2] >= p[2] - 1e-9]  # never down into the table
         best = max(ways, key=lambda q: self._clearance(q, robots))
         if self._clearance(best, robots) > c:
             self.pos = best
 
-    def _leg_clear(self, a: Sequence[float], b: Sequence[float], robots: list[Body]) -> bool:
+    def _leg_clear(self, a: Sequence[float], b: Sequence[float], robots: list[tuple[Body, bool]]) -> bool:
         """The straight way from ``a`` to ``b`` keeps :data:`CLEAR` from every robot
         (:data:`FINAL_CLEAR` in its last :data:`FINAL_REACH`)."""
         n = max(1, int(math.dist(a, b) / WAY_STEP))
@@ -389,7 +409,7 @@ class ScriptedHuman:
                 return False
         return True
 
-    def _find_via(self, goal: Sequence[float], robots: list[Body]):
+    def _find_via(self, goal: Sequence[float], robots: list[tuple[Body, bool]]):
         """A way point around (beside or over) the robots in the way, both legs of the way
         through it clear; the shortest such way, or None."""
         p = self.pos
@@ -410,26 +430,71 @@ class ScriptedHuman:
         return None
 
     def _skip(self, near: str | None, objects) -> frozenset[str]:
-        """The robots that hold object ``near`` (a take-over: the hand goes to the gripper)."""
+        """The robots whose gripper the hand may touch: one that holds object ``near`` (a
+        take-over: the hand goes to the gripper), and, while the person carries ``near``, one
+        whose open gripper comes to it (a hand-over: the person lets it take the object)."""
         if near is None or not self._seen:
             return frozenset()
-        return frozenset(r.name for r in self._seen if r.holding == near)
+        carried = (self.held is not None and self.held[0] == near and objects is not None
+                   and objects.get(near) is not None)
+        o = objects[near] if carried else None
+        return frozenset(r.name for r in self._seen
+                         if r.holding == near or (o is not None and not r.closed
+                                                  and math.dist(r.tcp, o) <= HANDOVER_NEAR
+                                                  and self._coming(r, o)
+                                                  and self._nearest(r, objects) == near))
 
-    def _clear_side(self, name: str, o: Sequence[float]) -> tuple[float, float] | None:
+    def _nearest(self, r: RobotSeen, objects) -> str | None:
+        """The object nearest the robot's gripper (to its box): the one it is busy with."""
+        best, name = math.inf, None
+        for x in self.spec.objects:
+            p = objects.get(x.name)
+            if p is not None:
+                d = box_distance(r.tcp, p, None, x.size)
+                if d < best:
+                    best, name = d, x.name
+        return name
+
+    def _coming(self, r: RobotSeen, o: Sequence[float]) -> bool:
+        """The robot's gripper is not going away from the object the person carries (it came
+        closer, or stood, since the person last looked)."""
+        return self._toward.get(r.name, False)
+
+    def _watch(self, objects, seen: Sequence[RobotSeen] | None) -> None:
+        """Which way each gripper last moved relative to the object the person carries."""
+        if self.held is None or not seen or objects.get(self.held[0]) is None:
+            self._toward = {}
+        else:
+            o = objects[self.held[0]]
+            for r in seen:
+                before = self._last_tcp.get(r.name)
+                if before is not None:
+                    # (standing counts as coming: a robot stopped on its way to take the
+                    # object, as the person moved, is still coming for it)
+                    self._toward[r.name] = math.dist(r.tcp, o) - math.dist(before, o) <= 1e-5
+        self._last_tcp = {r.name: r.tcp for r in seen or ()}
+
+    def _clear_side(self, name: str, o: Sequence[float],
+                    objects) -> tuple[float, float] | None:
         """The side of object ``name`` the palm takes it from: the one toward the person
-        unless a robot arm is in the way there, then the nearest side that is clear."""
-        if not self._seen:
-            return None
+        unless a robot arm is in the way there or the palm would be on another object, then the
+        nearest side that is clear of both (of the arms alone, if none is)."""
         robots = self._robot_bodies(self._skip(name, {name: list(o)}))
-        if not robots:
-            return None
+        others = [(objects[x.name], x.size) for x in self.spec.objects
+                  if x.name != name and objects.get(x.name) is not None]
+        reach = self.spec.tolerances.contact
         ux, uy = self.start[0] - o[0], self.start[1] - o[1]
         n = math.hypot(ux, uy)
         ux, uy = (ux / n, uy / n) if n > 1e-9 else (0.0, 1.0)
         sides = [(ux, uy), (-uy, ux), (uy, -ux), (-ux, -uy)]
+        palms = []
         for s in sides:
             off = self.grip_offset(name, o, s)
-            if self._clearance([o[0] - off[0], o[1] - off[1], o[2] - off[2]],
-                               robots) >= FINAL_CLEAR:
-                return s
-        return None
+            palms.append((s, [o[0] - off[0], o[1] - off[1], o[2] - off[2]]))
+        free = [(s, p) for s, p in palms if self._clearance(p, robots) >= FINAL_CLEAR]
+        for s, p in free:
+            # (a palm within tolerances.contact of a neighbour is at the neighbour for the
+            # robots too: nobody takes a block by putting their hand on the next one)
+            if all(box_distance(p, c, None, size) > reach for c, size in others):
+                return None if s == sides[0] else s
+        return (free[0][0] if free[0][0] != sides[0] else None) if free else None
