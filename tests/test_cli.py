@@ -72,15 +72,18 @@ def test_run_json_schema():
     p = cli("run", "stacking", "--scenario", "S-c", "--json", ok=False)
     d = json.loads(p.stdout)
     assert d["task"] == "stacking" and d["scenario"] == "S-c" and d["completed"] is True
-    # S-(c) completes with the person's hand on the stopped gripper as they take O2 over:
-    # an unsafe contact by the strict definition, exit status 3 (completed, with hazards).
-    assert d["success"] is False and p.returncode == 3
-    assert d["metrics"]["unsafe_contacts"] == 1
-    (h,) = [h for h in d["hazards"] if h["unsafe"]]
+    # S-(c) completes safely: the person waits for A1's gripper to be out of the way of O2
+    assert d["success"] is True and p.returncode == 0
+    assert d["metrics"]["unsafe_contacts"] == 0
+    # the paper's method as printed drives into a still hand: completed with a hazard, exit 3
+    bad = cli("run", "stacking", "--scenario", "tests/scenarios/still-hand.yaml", "--method",
+              "paper", "--json", ok=False)
+    hz = json.loads(bad.stdout)
+    assert hz["success"] is False and hz["completed"] is True and bad.returncode == 3
+    h = next(h for h in hz["hazards"] if h["unsafe"] and h["kind"] == "contact")
     assert set(h) >= {"kind", "time", "end", "robot", "human", "robot_part", "human_part",
                       "reason", "tcp_speed", "force_n", "limit_n"}
-    assert (h["kind"], h["robot"], h["robot_part"], h["human_part"]) == (
-        "contact", "A1", "gripper", "hand")
+    assert (h["robot"], h["human_part"]) == ("A1", "hand") and h["tcp_speed"] > 0.1
     assert d["sim_time"] > 0
     seg = d["timeline"][0]
     assert set(seg) == {"agent", "subtask", "phase", "mode", "start", "end"}

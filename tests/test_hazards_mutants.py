@@ -38,7 +38,7 @@ MUTANTS = {
                     ("stacking", "scenarios/hz-tug.yaml", "no_trigger"), "tugs"),
     "no order gates": (lambda mp: mp.setattr(HazardMonitor, "_gate",
                                              staticmethod(lambda *a: None)),
-                       ("packing", "P-c", "paper"), "order_violations"),
+                       ("packing", "P-a", "no_collaboration"), "order_violations"),
     "no SSM limit": (lambda mp: mp.setattr(H, "allowed_speed", lambda *a: math.inf),
                      ("stacking", "S-e"), "ssm_violation_time"),
 }

@@ -203,7 +203,7 @@ def test_the_ssm_tests_fail_without_the_rule(monkeypatch):
 def _gap(h, robots):
     from reactask.worlds.bodies import arm_body
 
-    bodies = [arm_body(h._bases[r.name], r.tcp) for r in robots]
+    bodies = [(arm_body(h._bases[r.name], r.tcp), False) for r in robots]
     return h._clearance(h.pos, bodies)
 
 

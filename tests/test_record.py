@@ -23,6 +23,7 @@ from reactask.core import Engine, EngineOptions  # noqa: E402
 from reactask.core.reaction import CoefficientMatrix, builtin_matrix  # noqa: E402
 from reactask.deploy.schema import decode_decision, decode_observation  # noqa: E402
 from reactask.eval.features import run_with_features  # noqa: E402
+from reactask.eval.methods import engine_for  # noqa: E402
 from reactask.eval.runner import run_episode  # noqa: E402
 from reactask.record import (LiveView, McapRecorder, Recording, replay, spec_from_data,  # noqa: E402
                              spec_to_data)
@@ -51,7 +52,7 @@ def s_c(tmp_path_factory):
     path = tmp_path_factory.mktemp("log") / "s-c.mcap"
     with McapRecorder(spec, path, meta={"scenario": "S-c"}) as rec:
         result, feats = run_with_features(spec, sc, on_step=rec.tick)
-        assert rec.hazards(result.hazards) == len(result.hazards) >= 1
+        assert rec.hazards(result.hazards) == len(result.hazards)
     assert rec.ticks == result.ticks
     return spec, result, feats, path, read(path)
 
@@ -61,15 +62,16 @@ def s_c(tmp_path_factory):
 def test_channels_and_message_counts(s_c):
     spec, result, _, _, msgs = s_c
     assert result.completed
-    assert set(msgs) == set(PER_TICK) | {"/reactask/spec", "/reactask/hazards"}
+    # (S-(c) now runs without a hazard: the hazards channel is tested on a run with some below)
+    assert set(msgs) - {"/reactask/hazards"} == set(PER_TICK) | {"/reactask/spec"}
     for topic in PER_TICK:
         assert len(msgs[topic]) == result.ticks, topic
     assert len(msgs["/reactask/spec"]) == 1
     # every hazard of the run, at its time (S-(c): the forearm on the gripper)
-    logged = [json.loads(r[4]) for r in msgs["/reactask/hazards"]]
+    logged = [json.loads(r[4]) for r in msgs.get("/reactask/hazards", [])]
     assert [(h["kind"], h["time"], h["unsafe"]) for h in logged] == [
         (h["kind"], h["time"], h["unsafe"]) for h in result.hazards]
-    assert [r[3] for r in msgs["/reactask/hazards"]] == [round(h["time"] * 1e9)
+    assert [r[3] for r in msgs.get("/reactask/hazards", [])] == [round(h["time"] * 1e9)
                                                          for h in result.hazards]
     for topic, rows in msgs.items():
         name, enc, menc = rows[0][:3]
@@ -297,6 +299,24 @@ def test_replay_uses_the_recorded_engine_options(tmp_path):
     assert out["differences"] == [] and out["ticks"] == 800
 
 
+def test_hazards_are_logged_at_their_time(tmp_path):
+    """S-(e) with the method as printed: the gripper closes on the handing hand faster than a
+    contact may be; every hazard is a message on /reactask/hazards at its time."""
+    sc = find_scenario("S-e")
+    spec = find_task(sc.task)
+    path = tmp_path / "s-e.mcap"
+    with McapRecorder(spec, path, meta={"scenario": "S-e"}) as rec:
+        result = run_episode(spec, sc, engine=engine_for(spec, "paper"), on_step=rec.tick)
+        assert rec.hazards(result.hazards) == len(result.hazards) >= 1
+    msgs = read(path)
+    logged = [json.loads(r[4]) for r in msgs["/reactask/hazards"]]
+    assert [(h["kind"], h["time"], h["unsafe"]) for h in logged] == [
+        (h["kind"], h["time"], h["unsafe"]) for h in result.hazards]
+    assert [r[3] for r in msgs["/reactask/hazards"]] == [round(h["time"] * 1e9)
+                                                         for h in result.hazards]
+    assert any(h["kind"] == "contact" and h["unsafe"] for h in logged)
+
+
 def test_spec_data_round_trips():
     for name in task_names():
         spec = find_task(name)
@@ -321,7 +341,7 @@ def cli(*args: str) -> subprocess.CompletedProcess:
 def test_cli_run_mcap_then_replay(tmp_path, s_c):
     f = tmp_path / "run.mcap"
     p = cli("run", "stacking", "--scenario", "S-c", "--mcap", str(f), "--json")
-    assert p.returncode == 3, p.stderr  # completed, with the forearm contact
+    assert p.returncode == 0, p.stderr  # completed, no hazard
     assert json.loads(p.stdout)["mcap"] == str(f) and f.stat().st_size > 0
     p = cli("replay", str(f), "--json")
     assert p.returncode == 0, p.stderr

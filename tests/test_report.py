@@ -12,6 +12,7 @@ import pytest
 from matplotlib.figure import Figure
 
 from reactask.eval.features import case_data, run_with_features
+from reactask.eval.methods import engine_for
 from reactask.specs import find_scenario, find_task
 from reactask.viz.features import feature_plot
 from reactask.viz.montecarlo import montecarlo_plot
@@ -116,20 +117,26 @@ def test_report_on_two_cases(tmp_path, s_c):
         "question": "Does r̄ matter?",
         "with": {"success": True, "cycle_time": 20.6, "result": result.to_json()},
         "without": {"success": False, "cycle_time": None}}}}
-    index = write_report(tmp_path / "rep", cases=["S-a", "S-c"], case_runner=case_data,
+    def runner(name, world):
+        # S-(e) as the paper prints the method: its hazards must show in the case's section
+        if name == "S-e":
+            return case_data(name, world, engine=engine_for(find_task("stacking"), "paper"))
+        return case_data(name, world)
+
+    index = write_report(tmp_path / "rep", cases=["S-a", "S-e"], case_runner=runner,
                          tables=tables, ablations=ablations, montecarlo=_mc("stacking"))
     assert index.name == "index.html"
     page = _read(index)
     _check_images(index, page)
     assert page.scripts == 0
     text = " ".join(page.text)
-    for s in ("S-a", "S-c", "Table II", "f observed", "f paper", "j* paper", "match",
+    for s in ("S-a", "S-e", "Table II", "f observed", "f paper", "j* paper", "match",
               "collaboration", "Monte-Carlo", "success_rate", "mean_idle_s", "4 episodes",
               "seed 7", "How to read"):
         assert s in text, s
     # two figures per case, one Gantt for the ablation side with a result, one Monte-Carlo
     assert len(page.imgs) == 2 * 2 + 1 + 1
-    # every hazard of a case is in its section: S-(c)'s hand on the stopped gripper
+    # every hazard of a case is in its section: S-(e)'s gripper closing on the hand too fast
     assert "robot / person part" in text and "gripper / hand" in text
     assert "touched H's hand" in text
 

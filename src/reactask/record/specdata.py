@@ -63,6 +63,8 @@ def spec_to_data(spec: TaskSpec) -> dict[str, Any]:
                            "handles": {k: list(v) for k, v in o.handles.items()},
                            "present": o.present, "size": list(o.size), "color": o.color,
                            "shape": o.shape}
+        if o.mass is not None:
+            objects[o.name]["mass"] = o.mass
     robots = {}
     for r in spec.robots:
         subs = []
@@ -86,6 +88,8 @@ def spec_to_data(spec: TaskSpec) -> dict[str, Any]:
             rd["base"] = list(r.base)
         if r.start is not None:
             rd["start"] = _term(r.start)
+        if r.zone is not None:
+            rd["zone"] = {"min": list(r.zone[0]), "max": list(r.zone[1])}
         robots[r.name] = rd
     humans = {h.name: ({"start": list(h.start)} if h.start is not None else {})
               for h in spec.humans}
@@ -95,6 +99,7 @@ def spec_to_data(spec: TaskSpec) -> dict[str, Any]:
         "humans": humans,
         "tolerances": dataclasses.asdict(spec.tolerances),
         "trigger": dataclasses.asdict(spec.trigger),
+        "safety": dataclasses.asdict(spec.safety),
         "reaction": _reaction(spec.reaction),
         "workspace": _plain(spec.workspace),
         "objects": objects,
