@@ -33,6 +33,11 @@ PHYSICS_DIFFERS: dict = {
     # (Until N22, P-(c)'s second A2 cut differed here: h_e stopped A2 2 cm before c1's fix point
     # and it left to reset, [0 0 1 0] -> 3. With speed and separation monitoring A2 stops short
     # of the hand in both worlds and takes the same cut, [1 1 1 0] -> 1.)
+    # S-(g): the person keeps 1 cm from the grippers they see (N22); in MuJoCo A1's open gripper
+    # is still by O5's side when the hand comes, so the hand waits until A1 has risen from it
+    # and touches O5 with A1 gone from it: [0 1 0 0] -> 3 (the same leave) instead of the
+    # paper's [0 0 0 0] -> 3 with A1 still there.
+    ("S-g", 0): {"agent": "A1", "subtask": 5, "features": [0, 1, 0, 0], "cut_phase": 3},
 }
 
 
@@ -43,12 +48,10 @@ def _takes(back, want) -> bool:
                for a, i, f, j, n in back)
 
 
-# Not reached in physics (paper-notes N22, measured 2026-12-17): A-(c) completed only through
-# N16's stall release, which began a phase against r̄. Without it the robots redo the hold and
-# the push within the spec, as in the kinematic world, but in MuJoCo A1 loses the bar during the
-# redo and YR is knocked off it, after which the push cannot bring it back (N17): the task does
-# not complete in 120 s. Strict: the day it completes, this marker must go.
-NOT_IN_PHYSICS = {"A-c": "the redo of A-(c) knocks YR off the bar in MuJoCo (N22)"}
+# Cases not reached in physics, each strict: the day one completes, its marker must go. (A-(c)
+# was one until the blocks were placed in the bar's frame, N22 item 10: its redo of the push
+# had knocked YR off a bar 1 cm off its spot.)
+NOT_IN_PHYSICS: dict[str, str] = {}
 
 
 @pytest.mark.parametrize("name", [

@@ -185,7 +185,10 @@ class Decision(NamedTuple):
             robot does not pull), "yield" (a hand pulls what the gripper holds: it opens, and
             does not take the object back while a hand is on it), "retreat" (a person is too
             close for the way to ``target``: the open gripper departs straight up first),
-            "cut-point-order", "done".
+            "too-heavy" (a hand is on an object heavier than ``safety.release_mass``: the
+            gripper stays closed and still), "zone" (the way to the target lies in a zone the
+            spec gives to another arm: the robot waits where it is), "cut-point-order",
+            "blocked" (an r̄ wait no robot can end: :attr:`EngineState.blocked`), "done".
         withdraw: the approach carries the held object back to where it was grasped, to release
             it there (Eq. 16 with f4 = 1, f2 = 0).
         speed_scale: the fraction of the robot's ``speed`` it may move at, in [0, 1]: the
