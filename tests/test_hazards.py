@@ -17,6 +17,7 @@ Scenario files of this module: tests/scenarios/hz-*.yaml (and still-hand.yaml).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from functools import partial
@@ -539,6 +540,37 @@ def test_order_violation_manipulate_while_the_approach_vector_holds(a2_at, viola
     if violations:
         ev = mon.hazards_json()[0]
         assert (ev["robot"], ev["subtask"], ev["phase"]) == ("A1", 5, "manipulate")
+
+
+def _feed_with_hand(steps, hand) -> HazardMonitor:
+    """As :func:`_feed`, with the person inside, their palm still at ``hand`` (a body far from
+    the arms: only the order rule is looked at)."""
+    mon = HazardMonitor(ASSEMBLY, 0.01)
+    t = 0.0
+    for d1, d2, tcps, objects in steps:
+        truth, obs = _asm_tick(t, tcps, objects)
+        body = Body(("hand",), (tuple(hand),), (tuple(hand),), (0.01,))
+        truth = dataclasses.replace(truth, people=(
+            PersonTruth("H", True, lambda body=body: body, tuple(hand), 0.0, None),))
+        mon.add(truth, (d1, d2), obs)
+        t = round(t + 0.01, 9)
+    mon.finish(t)
+    return mon
+
+
+@pytest.mark.parametrize("palm,violations", [((-0.20, 0.0, 0.02), 0), ((-0.20, 0.15, 0.02), 1)],
+                         ids=["palm-at-the-hold-point", "palm-15-cm-off"])
+def test_a_leave_is_a_take_over_only_with_the_palm_where_the_robot_engages(palm, violations):
+    """A1 leaves its hold of the bar (S3) while r̄^{32} still holds it (A2 has not pushed YR):
+    no violation if a person's palm is at bar.hold, where A1 held it (they hold the bar there
+    in A1's place, without a grasp); a violation with the palm 15 cm off it."""
+    bar = {**_ASM_OBJECTS, "bar": (0.0, 0.0, 0.01)}
+    hold = (-0.20, 0.0, 0.01)
+    tcps = {"A1": hold, "A2": _ASM_HOME["A2"]}
+    a2 = _dec("A2", 2, Phase.APPROACH, waiting=True)
+    mon = _feed_with_hand([(_dec("A1", 3, Phase.MANIPULATE), a2, tcps, bar),
+                           (_dec("A1", 3, Phase.LEAVE), a2, tcps, bar)], palm)
+    assert mon.metrics()["order_violations"] == violations
 
 
 def test_order_violation_on_the_first_tick():

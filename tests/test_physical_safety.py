@@ -73,6 +73,17 @@ def test_hand_over_exception_lets_the_gripper_close_slowly():
     assert _one(hand, exempt=lambda n, q: True)[0] == pytest.approx(0.8 * P.contact_speed)
 
 
+def test_hand_over_caps_the_whole_speed_of_a_slanted_approach():
+    # The gripper comes in at 45° to the line to the palm, 1 cm from it: toward the hand that is
+    # 0.707 of its speed. The cap is on the whole speed (a contact's relative speed), 0.08 m/s,
+    # not 0.08 / 0.707 = 0.113 m/s.
+    hand = (0.0, 0.0, 0.2 - 0.03 - 0.045 - 0.01)
+    slant = (math.sqrt(0.5), 0.0, -math.sqrt(0.5))
+    limit = speed_limit(robot_parts(None, (0.0, 0.0, 0.2)), [(0.1, person_segments(hand))], P,
+                        lambda n, q: True, slant)[0]
+    assert limit == pytest.approx(0.8 * P.contact_speed)
+
+
 def test_a_tracked_arm_is_measured_and_not_finite_geometry_stops():
     # The hand far, its forearm passing under the TCP.
     far = (0.6, 0.0, 0.05)
