@@ -296,7 +296,8 @@ def test_an_object_too_heavy_to_hand_over_is_never_let_go_to_a_hand():
         def watch(obs, tick, eng):
             d = tick.decisions[0]
             o = obs.positions[eng.model.index["O4"]]
-            on = box_distance(obs.positions[eng.model.index["H"]], o, None, o4.size) <= spec.tolerances.contact
+            hand = obs.positions[eng.model.index["H"]]
+            on = box_distance(hand, o, None, o4.size) <= spec.tolerances.contact
             seen.append((d.reason, d.grip, on, d.subtask))
 
         r = run_episode(s, sc, engine=Engine(s), on_step=watch, max_time=90)

@@ -21,12 +21,14 @@ GRIPPER_ON = 0.02  # m past an object's half size: a closed gripper this close i
 # that closes on a handed-over object could not miss the person's forearm)
 GRIP_GAP = 0.04
 # The person keeps out of the way of the robot arms they see (what they see: the arms where they
-# are, not what the engine will do). m: the gap a reach keeps between the person's arm and a
+# are, not what the engine will do). m: the gap a reach keeps between the person's body and a
 # robot arm; a step that would come closer is not taken: the hand backs off to BACK_OFF and waits
-# there, still, until its whole way on is clear, and after GIVE_UP s of waiting a reach for an
-# object is given up (the person leaves), any other move goes on (a contact it then makes is
-# measured like any other). A robot at the object the person reaches for or carries (holding it,
-# or its gripper on it) is the exception: that is a hand-over or a take-over (paper-notes N22).
+# there, still, until its way on is clear, straight or round / over the arm (VIA_*), and after
+# GIVE_UP s of waiting a reach for an object is given up (the person leaves), any other move goes
+# on (a contact it then makes is measured like any other). The exceptions are what the person
+# means to touch: the gripper that holds the object they take over, and an open gripper that
+# comes for the object they carry (HANDOVER_NEAR) — the hand may touch those, the rest of the
+# person's arm still keeps clear (paper-notes N22).
 CLEAR = 0.03
 # m: within FINAL_REACH of where it goes, a hand comes as close as the object needs, and never
 # closer to a robot than FINAL_CLEAR (twice the evaluation's contact gap)
@@ -311,9 +313,9 @@ class ScriptedHuman:
             if self._looked >= LOOK_EVERY:
                 # look again: is the way on clear now, straight or around the robot?
                 self._looked = 0
-                via = None if self._leg_clear(self.pos, goal, robots) else \
-                    self._find_via(goal, robots)
-                if via is not None or self._leg_clear(self.pos, goal, robots):
+                straight = self._leg_clear(self.pos, goal, robots)
+                via = None if straight else self._find_via(goal, robots)
+                if straight or via is not None:
                     self._waiting, self._detour = False, True
                     self._via = via
             if self._waiting:
@@ -398,7 +400,8 @@ class ScriptedHuman:
         if self._clearance(best, robots) > c:
             self.pos = best
 
-    def _leg_clear(self, a: Sequence[float], b: Sequence[float], robots: list[tuple[Body, bool]]) -> bool:
+    def _leg_clear(self, a: Sequence[float], b: Sequence[float],
+                   robots: list[tuple[Body, bool]]) -> bool:
         """The straight way from ``a`` to ``b`` keeps :data:`CLEAR` from every robot
         (:data:`FINAL_CLEAR` in its last :data:`FINAL_REACH`)."""
         n = max(1, int(math.dist(a, b) / WAY_STEP))
@@ -441,7 +444,7 @@ class ScriptedHuman:
         return frozenset(r.name for r in self._seen
                          if r.holding == near or (o is not None and not r.closed
                                                   and math.dist(r.tcp, o) <= HANDOVER_NEAR
-                                                  and self._coming(r, o)
+                                                  and self._toward.get(r.name, False)
                                                   and self._nearest(r, objects) == near))
 
     def _nearest(self, r: RobotSeen, objects) -> str | None:
@@ -454,11 +457,6 @@ class ScriptedHuman:
                 if d < best:
                     best, name = d, x.name
         return name
-
-    def _coming(self, r: RobotSeen, o: Sequence[float]) -> bool:
-        """The robot's gripper is not going away from the object the person carries (it came
-        closer, or stood, since the person last looked)."""
-        return self._toward.get(r.name, False)
 
     def _watch(self, objects, seen: Sequence[RobotSeen] | None) -> None:
         """Which way each gripper last moved relative to the object the person carries."""
