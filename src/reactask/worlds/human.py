@@ -276,9 +276,15 @@ class ScriptedHuman:
                 off = self.held[1]
                 if isinstance(act.arg, list) or str(act.arg).endswith(".target"):
                     goal = [goal[i] - off[i] for i in range(3)]
-            # the object the hand goes to (an object, or one of its handles) or carries
+            # the object the hand carries, or goes to take (an object or one of its handles,
+            # and a grasp next: a take-over; a hand that only goes to touch or hold an object
+            # keeps clear of the gripper on it)
+            acts = self._actions()
+            takes = (self.a + 1 < len(acts) and acts[self.a + 1].kind == "grasp"
+                     and isinstance(act.arg, str)
+                     and str(acts[self.a + 1].arg) == str(act.arg).split(".")[0])
             near = (self.held[0] if self.held is not None
-                    else str(act.arg).split(".")[0] if isinstance(act.arg, str) else None)
+                    else str(act.arg).split(".")[0] if takes else None)
             done = self._move(goal, speed, t, dt, near, objects)
             if self._blocked >= GIVE_UP:
                 if to_object:
