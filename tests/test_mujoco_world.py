@@ -117,11 +117,17 @@ def test_the_method_stops_short_of_a_still_hand_in_physics():
     assert bare.metrics["unsafe_contacts"] >= 1
 
 
-def test_a_still_hand_beside_a_carried_block_and_a_hand_on_the_bar_in_physics():
+def test_a_still_hand_beside_a_carried_block_and_a_hand_on_the_bar_in_physics(monkeypatch):
     """Issue 12 in MuJoCo: the paper's method as printed lets O3 go 8 cm above the table when a
     still hand is beside it (Ω_H^3's leave); the method holds it. A hand on the bar away from
-    its centre: the method completes without a hazard (the paper's tugs the bar)."""
+    its centre: the method completes without a hazard (the paper's tugs the bar). These people
+    do not keep clear of the grippers (the drawn ones do): the rules under test are the
+    robot's, with a hand where it should not be."""
     from pathlib import Path
+
+    from reactask.worlds.human import ScriptedHuman
+
+    monkeypatch.setattr(ScriptedHuman, "_robot_bodies", lambda self, skip: [])
 
     from reactask.eval.methods import engine_for
 

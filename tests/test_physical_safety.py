@@ -33,6 +33,7 @@ from reactask.eval.methods import engine_for
 from reactask.eval.runner import run_episode
 from reactask.specs import find_scenario, find_task
 from reactask.specs.scenario import scenario_from_data
+from reactask.worlds.human import ScriptedHuman
 from reactask.worlds.kinematic import KinematicWorld
 
 P = SafetyParams()
@@ -185,7 +186,10 @@ def test_a_person_who_keeps_holding_a_handed_over_object_is_not_pulled():
     assert paper.metrics["tugs"] >= 1
 
 
-def test_a_still_hand_beside_a_carried_block_is_not_given_it():
+def test_a_still_hand_beside_a_carried_block_is_not_given_it(monkeypatch):
+    # This person does not keep clear of the gripper (the drawn people do: they would wait until
+    # O3 is down): the rule under test is the robot's, with a hand where it should not be.
+    monkeypatch.setattr(ScriptedHuman, "_robot_bodies", lambda self, skip: [])
     seen = []
 
     def watch(obs, tick, eng):
