@@ -522,3 +522,32 @@ def test_packing_zones_keep_each_arm_on_its_side_over_random_people():
                         on_step=watch)
         assert not inside, (kind, inside[:3])
         assert r.completed, (kind, r.failure)
+
+
+def test_a_zone_wait_that_no_arm_can_end_is_reported_blocked():
+    """B lies in A2's zone and A2 finishes and goes home: A1's zone wait can never end. It is
+    read as a wait in the stall's wait-for graph, so the task is ``blocked`` on A2's zone after
+    ``trigger.stall_release`` (without that, A1 would wait for ever with no finding)."""
+    spec = _zoned_spec()
+    seen = []
+    scenario = scenario_from_data({"name": "nobody", "task": "zones", "steps": []})
+    r = run_episode(spec, scenario, max_time=30,
+                    on_step=lambda obs, tick, eng: seen.append(eng.state.blocked))
+    assert not r.completed
+    blocked = next(b for b in seen if b is not None)
+    assert blocked == (("A1", "S1 approach", ("A2.zone",)),)
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf])
+def test_a_target_that_is_not_a_finite_point_counts_as_in_a_zone(bad):
+    """Fail safe: NaN compares false, so a box test alone would let a NaN target through."""
+    from reactask.core.types import Decision
+
+    from reactask.core.model import Ctx
+
+    eng = Engine(_zoned_spec())
+    ctx = Ctx([(-0.3, -0.1, 0.3), (0.3, -0.1, 0.3)], None)
+    for target, why in (((-0.1, bad, 0.02), "zone"), ((-0.1, 0.1, 0.02), "")):
+        d = Decision("A1", Mode.AM, 1, None, False, target, False, "")
+        out = eng._zoned(0, eng.state.robots[0], ctx, d)
+        assert out.reason == why and out.waiting == bool(why)

@@ -131,6 +131,7 @@ class RobotState:
     # (an out-of-order redo, N16 and N22); taken when the robot next chooses a subtask
     redo: int | None = None
     gate_refs: frozenset = frozenset()  # what the start gate it waits at refers to
+    zone_of: int | None = None  # the robot whose zone the last decision waited outside of
 
 
 @dataclass
@@ -469,7 +470,9 @@ class Engine:
             if d.mode is not Mode.AM or (not d.waiting and d.reason != "done"):
                 break
             if d.waiting:
-                if d.reason and d.reason != "blocked":  # not an r̄ wait
+                # an r̄ wait, or one outside another arm's zone (which no redo ends: if it lasts,
+                # the task is blocked on that arm)
+                if d.reason and d.reason not in ("blocked", "zone"):
                     break
                 waits.append(k)
         else:
@@ -497,6 +500,8 @@ class Engine:
         redo = False
         for k in waits:
             rk = s.robots[k]
+            if rk.zone_of is not None:
+                continue
             wait = (k, rk.activated.get(rk.i), rk.between, rk.j)
             # The latest finished subtask the wait refers to: the conditions of a sequence
             # read the partner's next step ("far from the last one and touching the next"),
@@ -528,7 +533,8 @@ class Engine:
             rs = s.robots[k]
             where = (f"before S{rs.i + 1}" if rs.between
                      else f"S{rs.i} {_PHASES[rs.j].label}")  # type: ignore[union-attr]
-            on = tuple(sorted({f"{names[x]}.{n}" for x, n in self._wait_refs(k)}))
+            on = (((f"{names[rs.zone_of]}.zone",) if rs.zone_of is not None
+                   else tuple(sorted({f"{names[x]}.{n}" for x, n in self._wait_refs(k)}))))
             out.append((names[k], where, on))
         s.blocked = tuple(out)
 
@@ -599,16 +605,22 @@ class Engine:
         """An AM decision whose target lies in, or whose way passes through, a zone the spec
         gives to another arm (``robots.*.zone``) waits where it is instead (reason "zone"); a
         TCP already inside such a zone (pushed there) may leave it."""
+        rs.zone_of = None
         if not self._zones or d.mode is not Mode.AM or d.target is None:
             return d
         x = ctx.P[k]
         here = tuple(x) if x is not FAR_AWAY else None
+        # A target that is not a finite point could lie anywhere, a zone included (fail safe;
+        # NaN compares false, so the box tests alone would let it through).
+        unknown = not all(math.isfinite(v) for v in d.target)
         for m, lo, hi in self._zones:
             if m == k:
                 continue
-            if in_aabb(d.target, lo, hi) or (here is not None and not in_aabb(here, lo, hi)
-                                             and segment_hits_aabb(here, d.target, lo, hi)):
+            if unknown or in_aabb(d.target, lo, hi) or (
+                    here is not None and not in_aabb(here, lo, hi)
+                    and segment_hits_aabb(here, d.target, lo, hi)):
                 rs.waiting = True
+                rs.zone_of = m
                 return d._replace(waiting=True, target=here, reason="zone")
         return d
 
@@ -712,10 +724,7 @@ class Engine:
                 # stays closed and still; the person lets go, or helps carry nothing.
                 rs.grip = True
                 d = d._replace(waiting=True, target=here, grip=True, reason="too-heavy")
-            elif on and self._pulled(rs, ctx, x):
-                rs.holding = None
-                rs.grip = False
-                rs.yielded = o
+            elif on and self._yields(rs, ctx, x):
                 d = d._replace(waiting=True, target=here, grip=False, reason="yield")
             elif not d.grip:
                 if not self._support.supported(o, ctx):
@@ -815,6 +824,18 @@ class Engine:
                 return True
         return False
 
+    def _yields(self, rs: RobotState, ctx: Ctx, x) -> bool:
+        """A hand on what the gripper holds pulls it, and it may be given to a person (no
+        heavier than ``safety.release_mass``, Sec. V.D): the gripper lets go (no tug) and does
+        not take it back while a hand is on it. The one place the release to a hand is decided."""
+        o = rs.holding[0]  # type: ignore[index]
+        if o in self._heavy or not self._pulled(rs, ctx, x):
+            return False
+        rs.yielded = o
+        rs.holding = None
+        rs.grip = False
+        return True
+
     def _enter_hm(self, cr: CompiledRobot, rs: RobotState, ctx: Ctx, t: float) -> None:
         """HM holds where the robot is as it enters: with its own pose invalid nobody knows
         where that is, and the stop has no target (a bridge then holds the arm where it is,
@@ -827,13 +848,8 @@ class Engine:
     def _hold(self, k: int, cr: CompiledRobot, rs: RobotState, ctx: Ctx, reason: str
               ) -> Decision:
         if (self.options.separation and rs.holding is not None and ctx.P[k] is not FAR_AWAY
-                and rs.holding[0] not in self._heavy
-                and self._hand_on(rs.holding[0], ctx) and self._pulled(rs, ctx, ctx.P[k])):
-            # A hand pulls what the stopped gripper holds: let go (no tug), and do not take it
-            # back while a hand is on it.
-            rs.yielded = rs.holding[0]
-            rs.holding = None
-            rs.grip = False
+                and self._hand_on(rs.holding[0], ctx)):
+            self._yields(rs, ctx, ctx.P[k])  # a pull on the stopped gripper: no tug
         if rs.idle:
             return Decision(cr.name, Mode.HM, None, None, True, rs.stop, rs.grip, reason,
                             speed_scale=0.0)
