@@ -272,3 +272,73 @@ def test_a_person_takes_an_object_out_of_the_gripper_that_holds_it():
         h.step(t, 0.01, (), objs, holding)
         t += 0.01
     assert h.held is not None and h.held[0] == "O2" and t < 3.0
+
+
+def _carry(seen, steps, until=20.0):
+    """Run a person carrying O2 beside the still robots ``seen``; (person, objects, gaps)."""
+    spec, h = _person(steps)
+    objs = _objects(spec)
+    t, gaps = 0.0, []
+    while not h.done and t < until:
+        h.step(t, 0.01, (), objs, seen(h, objs) if callable(seen) else seen)
+        t += 0.01
+        if h.held is not None:  # as a world carries it
+            objs[h.held[0]] = [h.pos[i] + h.held[1][i] for i in range(3)]
+        if h.inside:
+            gaps.append(_gap(h, seen(h, objs) if callable(seen) else seen))
+    return h, objs, gaps
+
+
+def test_a_carry_blocked_by_a_still_arm_goes_the_rest_of_its_way_never_through_the_arm():
+    """O2 carried by way of (0.0, 0.10, 0.03), under A1's stopped gripper: the person
+    waits, and after GIVE_UP drops that way point for the next one ("way round") and puts O2
+    down at the last; no part of the person comes within FINAL_CLEAR of the arm. (The model
+    before: after GIVE_UP a carry went on through the arm, 0.4 m/s into a still wrist.)"""
+    from reactask.worlds import human
+
+    steps = [{"actions": ["enter", {"move": "O2"}, {"grasp": "O2"},
+                          {"move": [0.0, 0.10, 0.03]}, {"move": [-0.25, 0.35, 0.06]},
+                          {"move": [-0.25, 0.35, 0.02]}, "release", "exit"]}]
+    # (closed: an open gripper this near O2 would be one coming to take it, a hand-over)
+    inway = [RobotSeen("A1", (0.0, 0.17, 0.05), True, 0.0, None)]
+    h, objs, gaps = _carry(inway, steps, until=30.0)
+    acts = [a for _, _, a in h.log]
+    assert h.done and "way round" in acts, acts
+    assert min(gaps) >= human.FINAL_CLEAR
+    assert objs["O2"] == pytest.approx([-0.25, 0.35, 0.02], abs=0.005)
+
+
+def test_a_carry_whose_last_way_point_stays_blocked_waits_and_never_pushes():
+    """The same arm at the place O2 goes: nothing to drop, so the person keeps waiting (a stuck
+    episode, measured as one), clear of the arm, and never lets O2 go in mid-air."""
+    from reactask.worlds import human
+
+    steps = [{"actions": ["enter", {"move": "O2"}, {"grasp": "O2"},
+                          {"move": [0.0, 0.10, 0.03]}, "release", "exit"]}]
+    inway = [RobotSeen("A1", (0.0, 0.17, 0.05), True, 0.0, None)]
+    h, objs, gaps = _carry(inway, steps, until=25.0)
+    assert not h.done and h.held is not None
+    assert min(gaps) >= human.FINAL_CLEAR
+
+
+def test_a_person_lets_go_of_what_a_gripper_closes_on_while_they_wait():
+    """Carrying O2 with A1's gripper in the way: once that gripper has closed around O2 (a
+    robot that wants it back, or one that will not let go of it), the person lets go ("handed
+    back") and goes on to the step's exit; a closed finger that only presses on O2 is not
+    taking it."""
+    steps = [{"actions": ["enter", {"move": "O2"}, {"grasp": "O2"},
+                          {"move": [0.0, 0.10, 0.03]}, "release", "exit"]}]
+
+    def seen(grasping):
+        def at(h, objs):
+            o = objs["O2"]
+            if h.held is None or not h._waiting:
+                return [RobotSeen("A1", (0.0, 0.17, 0.05), True, 0.0, None)]
+            return [RobotSeen("A1", tuple(o), True, 0.0, "O2", grasping)]
+        return at
+
+    h, objs, _ = _carry(seen(True), steps, until=10.0)
+    acts = [a for _, _, a in h.log]
+    assert "handed back" in acts and h.done and h.held is None
+    h, objs, _ = _carry(seen(False), steps, until=10.0)
+    assert "handed back" not in [a for _, _, a in h.log] and h.held is not None

@@ -19,7 +19,8 @@ from .model import (ENGAGE_HYSTERESIS, FAR_AWAY, CompiledRobot, CompiledSubtask,
                     rotate)
 from .monitor import environmental_features, monitor_at
 from .presence import HumanJudge, HumanView, row_faults
-from .ssm import person_segments, protective_separation, robot_parts, speed_limit
+from .ssm import (HANDOVER_SHARE, person_segments, protective_separation, robot_parts,
+                  speed_limit)
 from .support import SupportModel
 from .task import TaskSpec
 from .trigger import RateEstimator, contribution_trigger
@@ -44,6 +45,9 @@ SSM_BODY = 0.10
 # only stands closer, and one that chatters between stop and go is worse than either.
 SEPARATION_STOP = 0.02
 SEPARATION_RESUME = 0.10
+# m: the part of a person's arm, from the object a hand holds out, that the hand-over exception
+# covers with the hand (a gripper closing on the object comes this near the wrist, N22)
+HANDOVER_ARM = 0.15
 # m: a hand on what a gripper holds that has moved it this far from where the gripper closed on
 # it is pulling it (the gripper yields: it opens). Below a tick of a hand's slowest pull, and
 # above a closed grip's slip and a tracker's jitter on an object (objects are measured, not
@@ -200,6 +204,12 @@ class Engine:
         self._heavy = frozenset(m.index[o.name] for o in spec.objects
                                 if o.weight > spec.safety.release_mass)
         self._bases = [r.base for r in spec.robots]
+        # A protective stop and its end never above the hand-over exception's speed: with the
+        # resume threshold above it, a robot stopped beside an object held out would never go
+        # on to take it (and with contact_speed low, the stop would forbid every hand-over).
+        floor = HANDOVER_SHARE * spec.safety.contact_speed
+        self._stop_below = min(SEPARATION_STOP, 0.5 * floor)
+        self._resume = min(SEPARATION_RESUME, floor * (1.0 - 1e-9))
         self._people: list = []  # this tick's (v_h, segments) of the tracked people
         self._people_rows: list[int] = []  # ... and their rows
         self.reset()
@@ -587,9 +597,9 @@ class Engine:
             x = ctx.P[k]
             up = (x[0], x[1], x[2] + RETREAT_RISE) if x is not FAR_AWAY else None
             leaving = rs.between or rs.j == 3 or rs.idle
-            rs.protective = (self._limit(k, rs, ctx, aim) < SEPARATION_RESUME
+            rs.protective = (self._limit(k, rs, ctx, aim) < self._resume
                              and (rs.grip or not leaving
-                                  or self._limit(k, rs, ctx, up) < SEPARATION_RESUME))
+                                  or self._limit(k, rs, ctx, up) < self._resume))
         if moving or invalid or h_e or rs.protective:
             reason = ("pose-invalid" if invalid else why if moving
                       else "human-contributing" if h_e else "separation")
@@ -683,8 +693,14 @@ class Engine:
             if st.grasps:
                 on = self._hands_on(st.obj, ctx)
                 if any(on):
-                    def exempt(n: int, _pt, on=on) -> bool:
-                        return on[n]
+                    p, q, size = ctx.P[st.obj], (ctx.Q[st.obj] if ctx.Q is not None else None), \
+                        self._sizes[st.obj]
+
+                    def exempt(n: int, pt, hand: bool, on=on) -> bool:
+                        # the hand, and the arm within HANDOVER_ARM of the object: a gripper
+                        # that closes on an object held out comes that near the wrist whatever
+                        # its way (N22)
+                        return on[n] and (hand or box_distance(pt, p, q, size) <= HANDOVER_ARM)
         parts = robot_parts(self._bases[k], x, self._load(rs, ctx, x))
         return speed_limit(parts, self._people, self.spec.safety, exempt, u)[0]
 
@@ -749,16 +765,16 @@ class Engine:
             return d
         goes = (d.target is not None and here is not None
                 and math.dist(d.target, here) > self._tol.engage)
-        if (limit < SEPARATION_STOP and goes and not d.grip and here is not None
+        if (limit < self._stop_below and goes and not d.grip and here is not None
                 and (d.phase is Phase.LEAVE or d.phase is None)):
             # Nothing in the gripper and a person too close to go this way: depart straight up
             # first, as a robot program leaves a place (the way home may pass the hand).
             up = (here[0], here[1], here[2] + RETREAT_RISE)
             lim_up = self._limit(k, rs, ctx, up)
-            if lim_up >= SEPARATION_STOP:
+            if lim_up >= self._stop_below:
                 return d._replace(target=up, waiting=False, reason="retreat",
                                   speed_scale=min(1.0, lim_up / speed))
-        if limit < SEPARATION_STOP and goes:
+        if limit < self._stop_below and goes:
             rs.protective = True
             rs.stop_aim = d.target
             self._enter_hm(cr, rs, ctx, t)
@@ -893,6 +909,15 @@ class Engine:
             f = environmental_features(pending, robot_far, humans_far, i, i)
         diag = self._matrix.diag(f)
         j = self._matrix.phase(f)
+        if (j == 3 and rs.j == 2 and self.options.separation and self.options.collaboration
+                and not robot_far
+                and not st.grasps and st.rbar[1] is not None and st.rbar[1](ctx)
+                and not self._palm_at(st.engage(ctx), ctx)):
+            # Ω_H^3 leaves for a hand by the object (f3 = 0), but this press or hold is one its
+            # r̄^{i2} holds and the hand has not taken it over (no palm where the finger is, the
+            # finger still on it): leaving would begin a phase against the spec (N22). (A hand
+            # on an object in the gripper is a take-over, P-(b): that leave stands.)
+            j = 2
         rs.withdraw = (j == 1 and f[1] == 0)
         if rs.withdraw and i not in rs.grasp:
             o = self.spec.objects[self.model.object_names.index(st.obj_name)]
@@ -907,6 +932,12 @@ class Engine:
         rs.first_entry.setdefault((i, j), t)
         rs.cut = Cut(rank, i, j)
         return ModeSwitch(cr.name, t, Mode.AM, "cut-point", f, diag, i, j, i_star)
+
+    def _palm_at(self, point, ctx: Ctx) -> bool:
+        """A tracked hand is within ``tolerances.contact`` of ``point``."""
+        c = self._tol.contact
+        return any(ctx.P[h] is not FAR_AWAY and math.dist(ctx.P[h], point) <= c
+                   for h in self.model.human_idx)
 
     def _awaited(self, k: int, rs: RobotState, nxt: int, ctx: Ctx) -> int | None:
         """A later subtask of robot ``k`` than ``nxt`` that a partner's manipulation waits on

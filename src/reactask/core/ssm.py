@@ -121,8 +121,9 @@ def speed_limit(parts: list[Part], people, p: SafetyParams, exempt=None,
     within :func:`allowed_speed` of its separation from it (ISO/TS 15066 S_p with v_h), for a
     TCP moving along the unit vector ``direction`` (None: any way, so its whole speed counts).
 
-    ``exempt(person index, point)``: True where the hand-over exception applies (a hand holding
-    out the object the robot is to take): there the limit is never below
+    ``exempt(person index, point, is_hand)``: True where the hand-over exception applies (a
+    hand holding out the object the robot is to take, and the arm right behind it): there the
+    limit is never below
     :data:`HANDOVER_SHARE` of ``safety.contact_speed``, so the gripper may close on the object,
     slowly. Not finite geometry gives 0 (fail safe)."""
     limit = math.inf
@@ -149,11 +150,11 @@ def speed_limit(parts: list[Part], people, p: SafetyParams, exempt=None,
                     nz = (ha[2] + t * (hb[2] - ha[2]) - a[2] - s * (b[2] - a[2])) * inv
                     toward = frac * (direction[0] * nx + direction[1] * ny + direction[2] * nz)
                 allowed = allowed_speed(sep, v_h, p)
-                if exempt is not None and hand:
+                if exempt is not None:
                     q = (ha[0] + t * (hb[0] - ha[0]), ha[1] + t * (hb[1] - ha[1]),
                          ha[2] + t * (hb[2] - ha[2]))
                     floor = HANDOVER_SHARE * p.contact_speed
-                    if exempt(n, q) and allowed < floor:
+                    if allowed < floor and exempt(n, q, hand):
                         # Closing on the object in the hand: a contact's speed is the whole
                         # relative speed, not its part toward the hand (a gripper that comes in
                         # at a slant would touch the palm at its full speed).

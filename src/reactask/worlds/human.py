@@ -23,9 +23,11 @@ GRIP_GAP = 0.04
 # The person keeps out of the way of the robot arms they see (what they see: the arms where they
 # are, not what the engine will do). m: the gap a reach keeps between the person's body and a
 # robot arm; a step that would come closer is not taken: the hand backs off to BACK_OFF and waits
-# there, still, until its way on is clear, straight or round / over the arm (VIA_*), and after
-# GIVE_UP s of waiting a reach for an object is given up (the person leaves), any other move goes
-# on (a contact it then makes is measured like any other). The exceptions are what the person
+# there, still, until its way on is clear, straight or round / over the arm (VIA_*). After
+# GIVE_UP s of waiting a reach for an object is given up (the person leaves), a carry drops the
+# way point it waits for if a later one leads on, a way out goes up over the arms first; no move
+# pushes past an arm (a person who then waits for ever is a stuck episode, measured as one).
+# The exceptions are what the person
 # means to touch: the gripper that holds the object they take over, and an open gripper that
 # comes for the object they carry (HANDOVER_NEAR) — the hand may touch those, the rest of the
 # person's arm still keeps clear (paper-notes N22).
@@ -54,6 +56,9 @@ class RobotSeen(NamedTuple):
     closed: bool
     speed: float
     holding: str | None
+    # its fingers are closed around what it holds (a grasp), not a closed finger that presses
+    # or pushes (which looks closed too)
+    grasping: bool = False
 
 
 def minimum_jerk(tau: float) -> float:
@@ -286,21 +291,45 @@ class ScriptedHuman:
             near = (self.held[0] if self.held is not None
                     else str(act.arg).split(".")[0] if takes else None)
             done = self._move(goal, speed, t, dt, near, objects)
+            if self.held is not None and self._waiting and self._taken_back(objects):
+                # Waiting with what they carry while a gripper closes on it: the robot wants
+                # it back, and the person lets it have it (the rest of the carry is moot).
+                self.log.append((round(t, 6), self.k + 1, "handed back"))
+                self.held = None
+                after = [n for n in range(self.a + 1, len(acts)) if acts[n].kind == "release"]
+                if after and after[0] + 1 < len(acts):
+                    self._begin(after[0] + 1, t, objects)
+                else:
+                    self._finish_step(t)
+                return False
             if self._blocked >= GIVE_UP:
                 if to_object:
                     self._give_up(t, objects)
                     return False
                 if self.held is None:
                     return True  # a hand to hold a point holds where it waited
-                self._blocked = -math.inf  # carrying: it goes on
+                # Carrying: the way point is dropped if a later one leads on to where the
+                # object goes; the last one is waited for, never pushed through.
+                later = self._later_move()
+                if later is not None:
+                    self.log.append((round(t, 6), self.k + 1, "way round"))
+                    self._begin(later, t, objects)
+                    return False
+                self._blocked = 0.0
             return done
         if act.kind == "wait":
             return t - self.t_action >= float(act.arg) - 1e-9
         if act.kind == "exit":
             self.held = None
-            arrived = self._move(self.start, speed, t, dt, objects=objects)
-            if self._blocked >= GIVE_UP:
-                self._blocked = -math.inf  # out it goes, whatever is in the way
+            goal = self.start
+            if self._blocked >= GIVE_UP and self._via is None:
+                # A way out that stays blocked: up, over the arms, first (the looks for a way
+                # go on; a person does not push past a robot arm to leave).
+                up = [self.pos[0], self.pos[1], self._table.top + VIA_TOP]
+                if self._leg_clear(self.pos, up, self._robot_bodies(frozenset())):
+                    self._via, self._waiting, self._detour = up, False, True
+                self._blocked = 0.0
+            arrived = self._move(goal, speed, t, dt, objects=objects)
             if arrived:
                 self.inside = False
             return arrived
@@ -312,7 +341,7 @@ class ScriptedHuman:
         or along a minimum-jerk profile from where the move began, ``speed`` at its peak; out
         of the way of the robots the person sees, except one at object ``near`` (the one the
         hand goes to take, or carries): see :data:`CLEAR`."""
-        robots = self._robot_bodies(self._skip(near, objects)) if self._blocked >= 0 else []
+        robots = self._robot_bodies(self._skip(near, objects))
         if self._waiting:
             self._blocked += dt
             self._looked += 1
@@ -326,7 +355,10 @@ class ScriptedHuman:
                     self._via = via
             if self._waiting:
                 c = self._clearance(self.pos, robots)
-                if c < BACK_OFF:
+                # (an open gripper comes for what the person carries: they hold it out, still,
+                # and back off only from a touch)
+                handing = self.held is not None and any(may for _, may in robots)
+                if c < (FINAL_CLEAR if handing else BACK_OFF):
                     self._back_off(speed * dt, robots, c)
                 return False
         aim = self._via if self._via is not None else goal
@@ -351,6 +383,27 @@ class ScriptedHuman:
             self._via = None
             return False
         return arrived
+
+    def _taken_back(self, objects) -> bool:
+        """A gripper has closed around the object the person carries (a finger that presses on
+        it is not taking it)."""
+        name = self.held[0]  # type: ignore[index]
+        o = objects.get(name)
+        if o is None or not self._seen:
+            return False
+        half = max(next(x.size for x in self.spec.objects if x.name == name)) / 2
+        return any(r.grasping and math.dist(r.tcp, o) <= half + GRIPPER_ON for r in self._seen)
+
+    def _later_move(self) -> int | None:
+        """The next move of this step's actions after the current one, if one comes before the
+        object is let go (a way point the person may drop)."""
+        acts = self._actions()
+        for n in range(self.a + 1, len(acts)):
+            if acts[n].kind == "move":
+                return n
+            if acts[n].kind in ("release", "exit", "grasp"):
+                return None
+        return None
 
     def _give_up(self, t: float, objects) -> None:
         """A reach that waited :data:`GIVE_UP` s for a robot in its way: the person leaves (the
@@ -393,10 +446,13 @@ class ScriptedHuman:
         return best
 
     def _back_off(self, step: float, robots: list[tuple[Body, bool]], c: float) -> None:
-        """One step back (toward where the person stands, up, or straight away from the
-        nearest gripper), the one that opens the gap most; none if none does."""
+        """One step back (toward where the person stands, up, to a side, or straight away from
+        the nearest gripper), the one that opens the gap most; none if none does."""
         p = self.pos
         ways = [step_toward(p, self.start, step)[0], [p[0], p[1], p[2] + step]]
+        # (and sideways: a hand caught under an arm slides out to a side)
+        ways += [[p[0] + dx, p[1] + dy, p[2]]
+                 for dx, dy in ((step, 0.0), (-step, 0.0), (0.0, step), (0.0, -step))]
         r = min(self._seen or (), key=lambda r: math.dist(r.tcp, p), default=None)
         if r is not None:
             away, _ = step_toward(p, [2 * p[i] - r.tcp[i] for i in range(3)], step)
@@ -473,9 +529,14 @@ class ScriptedHuman:
             for r in seen:
                 before = self._last_tcp.get(r.name)
                 if before is not None:
-                    # (standing counts as coming: a robot stopped on its way to take the
-                    # object, as the person moved, is still coming for it)
-                    self._toward[r.name] = math.dist(r.tcp, o) - math.dist(before, o) <= 1e-5
+                    # (standing keeps the last look: a robot stopped on its way to take the
+                    # object, as the person moved, is still coming for it; one stopped on its
+                    # way out is still leaving)
+                    change = math.dist(r.tcp, o) - math.dist(before, o)
+                    if abs(change) > 1e-5:
+                        self._toward[r.name] = change < 0
+                    else:
+                        self._toward.setdefault(r.name, True)
         self._last_tcp = {r.name: r.tcp for r in seen or ()}
 
     def _clear_side(self, name: str, o: Sequence[float],

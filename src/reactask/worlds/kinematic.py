@@ -121,7 +121,8 @@ class KinematicWorld(PeopleWorld):
         hand_held: set[str] = set()
         seen = [RobotSeen(r.name, tuple(self.ee[r.name]), self.closed[r.name],
                           self.ee_speed[r.name],
-                          self.held[r.name][0] if self.held[r.name] is not None else None)
+                          self.held[r.name][0] if self.held[r.name] is not None else None,
+                          self.grip[r.name] and self.held[r.name] is not None)
                 for r in self.spec.robots]
         for human in self.humans:
             before_held = human.held

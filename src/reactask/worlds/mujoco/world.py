@@ -171,6 +171,7 @@ class MujocoWorld(PeopleWorld):
         self._q_prev: dict[str, np.ndarray | None] = {r: None for r in self.scene.robots}
         self.added: set[str] = set()
         self._closed = {r: False for r in self.scene.robots}
+        self._grasping = {r: False for r in self.scene.robots}  # closed around a grasp
         self._tcp_speed = {r: 0.0 for r in self.scene.robots}
         self._reset_people()
         for h in self.humans:
@@ -290,7 +291,8 @@ class MujocoWorld(PeopleWorld):
             if holding is None and self._closed[r.name]:
                 holding = self._gripped(r.name)
             seen.append(RobotSeen(r.name, tuple(self.scene.tcp_pose(self.data, r.name)[0]),
-                                  self._closed[r.name], self._tcp_speed[r.name], holding))
+                                  self._closed[r.name], self._tcp_speed[r.name], holding,
+                                  self._grasping[r.name] and holding is not None))
         for human in self.humans:
             start = np.array(human.pos, dtype=float)
             before = dict(objs)
@@ -468,6 +470,7 @@ class MujocoWorld(PeopleWorld):
             q_cmd, self._ctrl_lo, self._ctrl_hi)
         self.scene.set_gripper(self.data, name, 0.0 if closed else self._opening(st, yaw))
         self._closed[name] = bool(closed)
+        self._grasping[name] = bool(closed) and not contact_pattern
         held = self.held[name]
         if held is not None and (not closed or (settle is None and not d.grip and (
                 st is None or st.object != held))):
