@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -185,3 +186,37 @@ def test_version():
     from reactask import __version__
 
     assert cli("--version").stdout.strip() == f"reactask {__version__}"
+
+
+def test_run_fails_a_users_scenario_whose_expected_cut_point_is_not_seen(tmp_path):
+    """A user's scenario as a test of their cell: S-c's own expectation passes (exit 0, and
+    --json lists nothing unmet); the same file expecting the other phase exits 3 and says
+    what was expected and what the agent's cut-points were."""
+    src = Path("src/reactask/specs/scenarios/S-c.yaml").read_text()
+    p = tmp_path / "my-case.yaml"
+    p.write_text(src)
+    ok = cli("run", "stacking", "--scenario", str(p), "--json", ok=False)
+    assert ok.returncode == 0 and json.loads(ok.stdout)["expect"] == {"cut": 1, "unmet": []}
+    assert "cut_phase: 1" in src
+    p.write_text(src.replace("cut_phase: 1", "cut_phase: 2"))
+    bad = cli("run", "stacking", "--scenario", str(p), ok=False)
+    assert bad.returncode == 3
+    assert "expected cut A1 subtask=3 features=[1, 0, 1, 1] cut_phase=2" in bad.stdout
+    assert "cut-points (subtask, features, phase) were [(3, [1, 0, 1, 1], 1)" in bad.stdout
+
+
+def test_a_scenario_names_its_task_by_a_path_beside_it(tmp_path):
+    """A user keeps their cell's spec and its scenarios side by side: ``task: my-cell.yaml``
+    is read from the scenario's folder by check and run, with no --task."""
+    spec = Path("src/reactask/specs/tasks/stacking.yaml").read_text()
+    (tmp_path / "my-cell.yaml").write_text(spec.replace("name: stacking", "name: my-cell", 1))
+    sc = Path("src/reactask/specs/scenarios/S-c.yaml").read_text()
+    p = tmp_path / "case.yaml"
+    p.write_text(sc.replace("task: stacking", "task: my-cell.yaml", 1))
+    r = cli("check", str(p), "--json", ok=False)
+    assert r.returncode == 0 and json.loads(r.stdout)["task"] == "my-cell", r.stderr
+    r = cli("run", str(tmp_path / "my-cell.yaml"), "--scenario", str(p), "--json", ok=False)
+    assert r.returncode == 0 and json.loads(r.stdout)["expect"]["unmet"] == [], r.stderr
+    # and one written for another cell is still refused, by name
+    r = cli("run", "stacking", "--scenario", str(p), ok=False)
+    assert r.returncode == 1 and "my-cell" in r.stderr

@@ -7,6 +7,7 @@ from dataclasses import replace
 import pytest
 
 from reactask.core import Mode
+from reactask.eval.expect import cut_points, unmet_cuts
 from reactask.eval.runner import run_episode
 from reactask.specs import find_scenario, find_task, scenario_names, task_names
 
@@ -95,24 +96,15 @@ def test_packing_automatic_mode_alternates_placing_and_fixing():
 # -- the interaction cases of Sec. V.B ---------------------------------------------------------
 
 def cuts(result):
-    return [s for s in result.mode_switches if s.to is Mode.AM and s.features is not None]
+    return cut_points(result.mode_switches)
 
 
 def assert_expected_cuts(result, scenario):
-    """The scenario's expected cut-points appear, in order, among the switches back to AM. (An
-    entry's ``paper`` is what the paper prints where we measure otherwise: documentation.)"""
-    got = cuts(result)
-    k = 0
-    for want in scenario.expect.cut:
-        while k < len(got) and not all(
-                getattr(got[k], {"subtask": "cut_subtask"}.get(key, key)) ==
-                (tuple(val) if isinstance(val, list) else val)
-                for key, val in want.items() if key not in ("agent", "paper")) or (
-                k < len(got) and got[k].agent != want["agent"]):
-            k += 1
-        assert k < len(got), (f"{scenario.name}: expected cut {want} not found in "
-                              f"{[(c.agent, c.features, c.cut_phase) for c in got]}")
-        k += 1
+    """The scenario's expected cut-points appear, in order, among the switches back to AM
+    (the check ``reactask run`` makes: reactask.eval.expect). (An entry's ``paper`` is what the
+    paper prints where we measure otherwise: documentation.)"""
+    unmet = unmet_cuts(result.mode_switches, scenario.expect.cut)
+    assert not unmet, f"{scenario.name}: {unmet}"
 
 
 @pytest.mark.parametrize("name", scenario_names())

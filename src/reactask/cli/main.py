@@ -132,11 +132,11 @@ def check(spec: str = typer.Argument(..., help="A task spec or scenario file (.y
 
     A scenario is checked against its task (its names, triggers and points)."""
     if _is_scenario(spec):
-        from ..specs import find_scenario
+        from ..specs import find_scenario, scenario_task
         from ..specs.scenario import check_scenario
 
         sc = find_scenario(spec)
-        t = _task(task or sc.task)
+        t = _task(task) if task else scenario_task(sc)
         check_scenario(sc, t)
         info = {"valid": True, "kind": "scenario", "name": sc.name, "task": t.name,
                 "steps": len(sc.steps), "actions": sum(len(st.actions) for st in sc.steps),
@@ -272,15 +272,17 @@ def run(
     """Run a task, alone or with a scripted person, and report its timeline and hazards.
 
     Exit status: 0 success (completed, and no unsafe contact, release in mid-air, tug or order
-    violation, measured on the world's ground truth); 2 not completed; 3 completed with
-    hazards (listed, and in --json "hazards"); 1 wrong input.
+    violation, measured on the world's ground truth, and every cut-point the scenario's
+    ``expect.cut`` lists seen, in order); 2 not completed; 3 completed with hazards (listed,
+    and in --json "hazards") or with an expected cut-point not seen (listed, and in --json
+    "expect"); 1 wrong input.
 
     With --world mujoco, --video and --frames render the episode headless (MUJOCO_GL=egl by
     default on Linux; set MUJOCO_GL=osmesa for OSMesa).
     """
     from ..eval.methods import MethodError, check_method, engine_for, method_spec
     from ..eval.runner import run_episode
-    from ..specs import find_scenario
+    from ..specs import find_scenario, same_task
 
     if world not in ("kinematic", "mujoco"):
         raise UserError(f"unknown world {world!r}; available: kinematic, mujoco")
@@ -303,7 +305,7 @@ def run(
                                      f"{width}x{height}", param_hint="'--size'")
     base_spec = _task(task)
     sc = find_scenario(scenario) if scenario else None
-    if sc is not None and sc.task != base_spec.name:
+    if sc is not None and not same_task(sc, base_spec):
         raise UserError(f"scenario {sc.name!r} is written for task {sc.task!r}, not "
                         f"{base_spec.name!r}")
     spec = method_spec(base_spec, method)  # the spec as it runs (omega1: its own Ω_H)
@@ -372,6 +374,12 @@ def run(
             log.close()
     data = result.to_json()
     data["method"] = method
+    unmet: list[str] = []
+    if sc is not None and sc.expect.cut:
+        from ..eval.expect import unmet_cuts
+
+        unmet = unmet_cuts(result.mode_switches, sc.expect.cut)
+        data["expect"] = {"cut": len(sc.expect.cut), "unmet": unmet}
     if mcap is not None:
         data["mcap"] = str(mcap)
     if recorder is not None:
@@ -401,6 +409,13 @@ def run(
                       highlight=False)
         if result.failure:
             out.print(f"[red]{result.failure}[/red]")
+        if sc is not None and sc.expect.cut:
+            if unmet:
+                for line in unmet:
+                    out.print(f"[red]{sc.name}: {line}[/red]", highlight=False)
+            else:
+                out.print(f"{sc.name}: all {len(sc.expect.cut)} expected cut-points seen",
+                          highlight=False)
         if png is not None:
             out.print(f"chart: {png}")
         if mcap is not None:
@@ -415,7 +430,7 @@ def run(
                 out.print(f"frames: {frames} ({how}, as PNG)", highlight=False)
     if not result.completed:
         raise typer.Exit(2)
-    if not result.success:
+    if not result.success or unmet:
         raise typer.Exit(3)
 
 

@@ -34,6 +34,33 @@ def find_task(name_or_path: str | Path) -> TaskSpec:
     return load_task(task_path(s))
 
 
+def _is_path(s: str) -> bool:
+    return s.endswith((".yaml", ".yml")) or "/" in s
+
+
+def scenario_task(scenario) -> TaskSpec:
+    """The task a scenario is written for: its ``task:`` as a shipped name, or as a spec file
+    (a relative path is read from the scenario file's own folder, as a user keeps the two side
+    by side)."""
+    ref = scenario.task
+    if _is_path(ref):
+        p = Path(ref)
+        if not p.is_absolute() and scenario.source:
+            beside = Path(scenario.source).parent / p
+            if beside.is_file() or not p.is_file():
+                p = beside
+        return load_task(p)
+    return find_task(ref)
+
+
+def same_task(scenario, spec: TaskSpec) -> bool:
+    """The scenario's ``task:`` names ``spec`` (by name, or as a file holding a task of that
+    name)."""
+    if _is_path(scenario.task):
+        return scenario_task(scenario).name == spec.name
+    return scenario.task == spec.name
+
+
 SCENARIOS_DIR = Path(__file__).parent / "scenarios"
 
 

@@ -160,6 +160,16 @@ def _trigger(v: Any, path: str) -> Trigger:
                                       f"{', '.join(sorted(allowed))}")
     if "phase" in v and v["phase"] not in PHASES:
         raise _err(f"{path}.phase", f"expected one of {', '.join(PHASES)}")
+    if "agent" in v and not (isinstance(v["agent"], str) and v["agent"]):
+        raise _err(f"{path}.agent", f"expected a robot's name, got {v['agent']!r}")
+    if "subtask" in v:
+        sub = v["subtask"]
+        if isinstance(sub, bool) or not isinstance(sub, int) or sub < 0:
+            raise _err(f"{path}.subtask", f"expected a subtask number (0 is the start), got "
+                                          f"{sub!r}")
+    for k in ("subtask", "phase", "mode"):
+        if k in v and "agent" not in v:
+            raise _err(f"{path}.{k}", f"{k} needs agent (whose {k})")
     if "mode" in v and v["mode"] not in ("AM", "HM"):
         raise _err(f"{path}.mode", "expected AM or HM")
     for k in ("time", "after", "reaction"):
@@ -224,6 +234,11 @@ def scenario_from_data(d: Any, source: str | None = None) -> Scenario:
     for k in ("name", "task", "steps"):
         if k not in d:
             raise _err("", f"missing field {k!r}")
+    if d["steps"] is not None and not isinstance(d["steps"], list):
+        raise _err("steps", f"expected a list of steps, got {d['steps']!r}")
+    for k in ("name", "task"):
+        if not isinstance(d[k], str) or not d[k]:
+            raise _err(k, f"expected a name, got {d[k]!r}")
     steps = []
     for n, s in enumerate(d["steps"] or [], start=1):
         p = f"steps[{n}]"
@@ -233,6 +248,9 @@ def scenario_from_data(d: Any, source: str | None = None) -> Scenario:
         if extra:
             raise _err(f"{p}.{sorted(extra)[0]}", "unknown field; a step has when, actions, "
                                                   "patience, otherwise")
+        for key in ("actions", "otherwise"):
+            if s.get(key) is not None and not isinstance(s[key], list):
+                raise _err(f"{p}.{key}", f"expected a list of actions, got {s[key]!r}")
         acts = tuple(_action(a, f"{p}.actions[{m}]") for m, a in enumerate(s["actions"], 1))
         patience = s.get("patience")
         if patience is not None and not (_real(patience) and patience > 0):
@@ -247,7 +265,18 @@ def scenario_from_data(d: Any, source: str | None = None) -> Scenario:
     if motion not in MOTIONS:
         raise _err("motion", f"expected one of {', '.join(MOTIONS)}, got {motion!r}")
     e = d.get("expect") or {}
-    expect = Expectation(cut=tuple(e.get("cut", ())), success=bool(e.get("success", True)))
+    if not isinstance(e, dict):
+        raise _err("expect", f"expected {{cut: [...], success: true|false}}, got {e!r}")
+    extra = set(e) - {"cut", "success"}
+    if extra:
+        raise _err(f"expect.{sorted(extra)[0]}", "unknown field; expect has cut, success")
+    cut = e.get("cut") or ()
+    if not isinstance(cut, (list, tuple)):
+        raise _err("expect.cut", f"expected a list of cut-points, got {cut!r}")
+    success = e.get("success", True)
+    if not isinstance(success, bool):
+        raise _err("expect.success", f"expected true or false, got {success!r}")
+    expect = Expectation(cut=tuple(cut), success=success)
     return Scenario(name=str(d["name"]), task=str(d["task"]), steps=tuple(steps),
                     human=d.get("human"), description=str(d.get("description", "")),
                     paper=str(d.get("paper", "")), speed=_speed(d.get("speed", 0.4), "speed"),
