@@ -342,3 +342,21 @@ def test_a_person_lets_go_of_what_a_gripper_closes_on_while_they_wait():
     assert "handed back" in acts and h.done and h.held is None
     h, objs, _ = _carry(seen(False), steps, until=10.0)
     assert "handed back" not in [a for _, _, a in h.log] and h.held is not None
+
+
+def test_a_gripper_that_holds_another_object_beside_the_carried_one_is_not_taking_it():
+    """Only a gripper closed around *this* object takes it back: a robot that grasps its own
+    object next to the one the person carries (c1 is 24 cm long in packing: every gripper
+    within 14 cm of its centre is "on" it by the sight's measure) must not make them let go of
+    theirs in mid-air (Monte-Carlo draw 92 of packing)."""
+    steps = [{"actions": ["enter", {"move": "O2"}, {"grasp": "O2"},
+                          {"move": [0.0, 0.10, 0.03]}, "release", "exit"]}]
+
+    def at(h, objs):
+        o = objs["O2"]
+        if h.held is None or not h._waiting:
+            return [RobotSeen("A1", (0.0, 0.17, 0.05), True, 0.0, None)]
+        return [RobotSeen("A1", tuple(o), True, 0.0, "O1", True)]
+
+    h, _, _ = _carry(at, steps, until=10.0)
+    assert "handed back" not in [a for _, _, a in h.log] and h.held is not None

@@ -386,13 +386,14 @@ class ScriptedHuman:
 
     def _taken_back(self, objects) -> bool:
         """A gripper has closed around the object the person carries (a finger that presses on
-        it is not taking it)."""
+        it is not taking it, nor is a gripper that holds another object beside it)."""
         name = self.held[0]  # type: ignore[index]
         o = objects.get(name)
         if o is None or not self._seen:
             return False
         half = max(next(x.size for x in self.spec.objects if x.name == name)) / 2
-        return any(r.grasping and math.dist(r.tcp, o) <= half + GRIPPER_ON for r in self._seen)
+        return any(r.grasping and r.holding == name and math.dist(r.tcp, o) <= half + GRIPPER_ON
+                   for r in self._seen)
 
     def _later_move(self) -> int | None:
         """The next move of this step's actions after the current one, if one comes before the
