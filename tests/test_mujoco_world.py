@@ -178,3 +178,13 @@ robots:
     r = run_episode(spec, world=MujocoWorld(spec), max_time=40)
     assert r.completed, r.failure
     assert math.dist(r.final_objects["part"], (0.3, 0.2, 0.02)) <= 0.01
+
+
+def test_the_specs_arm_reach_is_within_the_mujoco_arms():
+    """check's reach limit (core.task.ARM_REACH, from the shoulder) is one the MuJoCo UR5e can
+    meet: below its links' length, and from the same shoulder height."""
+    from reactask.core.task import ARM_REACH, SHOULDER_HEIGHT
+    from reactask.worlds.mujoco import arm as A
+
+    assert SHOULDER_HEIGHT == A.D1
+    assert ARM_REACH < abs(A.A2) + abs(A.A3) + A.D5 + A.D6

@@ -473,7 +473,7 @@ def _zoned_spec(zone=((0.18, -1.0, -0.1), (1.0, 1.0, 1.5))):
     from reactask.core import ObjectSpec, RobotSpec, SubtaskSpec, TaskSpec
 
     return TaskSpec(name="zones", robots=(
-        RobotSpec("A1", home=(-0.3, -0.1, 0.3), base=(-0.4, -0.3, 0.0), subtasks=(
+        RobotSpec("A1", home=(-0.3, -0.1, 0.3), base=(-0.3, -0.3, 0.0), subtasks=(
             SubtaskSpec("B", target=(-0.1, 0.1, 0.02)),)),
         RobotSpec("A2", home=(0.3, -0.1, 0.3), base=(0.4, -0.3, 0.0), zone=zone, subtasks=(
             SubtaskSpec("C", target=(0.1, 0.1, 0.02)),)),

@@ -303,6 +303,38 @@ CASES = [
     ("expression-not-a-string-or-mapping", "stacking", "label: blue 2}",
      "label: blue 2, leave: 5}", "leave: 5", "robots.A1.subtasks[2].leave",
      ["expected a mapping with fields until, while", "got 5"]),
+    # -- the workspace and the geometry (issue 13) --
+    ("fixture-field-misspelt", "packing", "box: {position:", "box: {positon:", "box: {",
+     "workspace.fixtures.box.positon", ["unknown field 'positon'",
+                                        "expected one of color, position, size"]),
+    ("workspace-field-unknown", "packing", "  fixtures:\n", "  fixture:\n", "  fixture:",
+     "workspace.fixture", ["unknown field 'fixture'", "expected one of fixtures, table"]),
+    ("fixture-past-the-table-edge", "packing", "box: {position: [0.0, 0.08, 0.015]",
+     "box: {position: [0.5, 0.08, 0.015]", "box: {", "workspace.fixtures.box.position",
+     ["the fixture reaches past the table's edge", "x -0.6..0.6"]),
+    ("fixture-in-the-table", "packing", "box: {position: [0.0, 0.08, 0.015]",
+     "box: {position: [0.0, 0.08, -0.05]", "box: {", "workspace.fixtures.box.position",
+     ["the fixture's bottom is 0.065 m into the table top"]),
+    ("table-size-negative", "stacking", "size: [1.0, 0.8, 0.04]}", "size: [-1.0, 0.8, 0.04]}",
+     "table: {", "workspace.table.size", ["expected three sizes > 0"]),
+    ("object-size-negative", "stacking", "O1: {position: [-0.22, 0.14, 0.02], size: [0.04,",
+     "O1: {position: [-0.22, 0.14, 0.02], size: [-0.04,", "O1: {", "objects.O1.size",
+     ["expected three sizes > 0 (full extents, m), got [-0.04, 0.04, 0.04]"]),
+    ("object-under-the-table", "stacking", "O1: {position: [-0.22, 0.14, 0.02]",
+     "O1: {position: [-0.22, 0.14, -0.3]", "O1: {", "objects.O1.position",
+     ["puts O1's bottom 0.320 m into the table top (z = 0"]),
+    ("target-under-the-table", "stacking", "target: [0.0, 0.02, 0.02]",
+     "target: [0.0, 0.02, -0.02]", "target: [0.0, 0.02, -0.02]",
+     "robots.A1.subtasks[2].target", ["puts O2's bottom 0.040 m into the table top"]),
+    ("target-out-of-reach", "stacking", "target: [0.0, 0.02, 0.02]", "target: [2.5, 0.02, 0.02]",
+     "target: [2.5, 0.02, 0.02]", "robots.A1.subtasks[2].target",
+     ["[2.5, 0.02, 0.02] is 2.52 m from A1's shoulder: beyond an arm's reach (0.85 m)"]),
+    ("object-out-of-every-handlers-reach", "stacking", "O2: {position: [-0.12, 0.22, 0.02]",
+     "O2: {position: [-0.12, 0.92, 0.02]", "O2: {", "objects.O2.position",
+     ["beyond the reach (0.85 m) of every arm that handles it (A1)"]),
+    ("colour-misspelt", "stacking", "O1: {position: [-0.22, 0.14, 0.02], size: [0.04, 0.04, "
+     "0.04], color: blue}", "O1: {position: [-0.22, 0.14, 0.02], size: [0.04, 0.04, 0.04], "
+     "color: bleu}", "O1: {", "objects.O1.color", ["unknown colour 'bleu'", "blue"]),
 ]
 
 

@@ -17,6 +17,8 @@ from __future__ import annotations
 import math
 from typing import Any, Mapping, Sequence
 
+from .task import table_of
+
 __all__ = ["REST_GAP", "SupportModel", "table_box"]
 
 # m: an object whose bottom is this close to a surface's top rests on it. Tighter than the
@@ -24,16 +26,9 @@ __all__ = ["REST_GAP", "SupportModel", "table_box"]
 # the evaluation calls mid-air.
 REST_GAP = 0.01
 
-TABLE_CENTER = (0.0, 0.1, -0.02)
-TABLE_SIZE = (1.0, 0.8, 0.04)
-
-
 def table_box(workspace: Mapping[str, Any] | None) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """(centre, size) of ``workspace.table`` (the default table where the spec gives none)."""
-    t = (workspace or {}).get("table") or {}
-    c = tuple(float(v) for v in t.get("center", TABLE_CENTER))
-    s = tuple(float(v) for v in t.get("size", TABLE_SIZE))
-    return c, s
+    return table_of(workspace)
 
 
 def _surfaces(workspace: Mapping[str, Any] | None) -> list[tuple[float, float, float, float,

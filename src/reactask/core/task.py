@@ -65,6 +65,44 @@ def _vec(path: str, value: Any, n: int = 3) -> tuple[float, ...]:
     return out
 
 
+def _size(path: str, value: Any) -> tuple[float, ...]:
+    """Full extents of a box: three finite numbers, each > 0."""
+    v = _vec(path, value)
+    if not all(x > 0 for x in v):
+        raise SpecError(path, f"expected three sizes > 0 (full extents, m), got {list(v)}")
+    return v
+
+
+# The table where a spec gives none (workspace.table): centre and full size, m.
+TABLE_CENTER = (0.0, 0.1, -0.02)
+TABLE_SIZE = (1.0, 0.8, 0.04)
+# m, from the shoulder (the base raised by the UR5e's d1 = 0.1625 m): the UR5e's nominal reach,
+# the arm of the MuJoCo world (worlds/mujoco/arm.py); the kinematic world has no limit of its own,
+# so the spec holds both worlds to this one.
+ARM_REACH = 0.85
+SHOULDER_HEIGHT = 0.1625
+# m: a box this far into the table top (or a fixture outside the table's edge) is a mistake, not
+# a tolerance
+GEOMETRY_SLACK = 0.005
+
+
+def table_of(workspace: Mapping[str, Any] | None) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """(centre, size) of ``workspace.table``, the default table where the spec gives none."""
+    t = (workspace or {}).get("table") or {}
+    return (_vec("workspace.table.center", t.get("center", TABLE_CENTER)),
+            _size("workspace.table.size", t.get("size", TABLE_SIZE)))
+
+
+def _half_height(size: tuple[float, ...], q: tuple[float, ...] | None) -> float:
+    """Half the vertical extent of a box of full ``size`` turned by unit quaternion ``q``."""
+    if q is None:
+        return size[2] / 2
+    w, x, y, z = q
+    # the third row of the rotation matrix: how much of each box axis points up
+    row = (2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y))
+    return sum(abs(row[a]) * size[a] / 2 for a in range(3))
+
+
 def _quat(path: str, value: Any) -> Quat:
     q = _vec(path, value, 4)
     norm = math.sqrt(sum(v * v for v in q))
@@ -294,7 +332,7 @@ class ObjectSpec:
             object.__setattr__(self, "mass", m)
         object.__setattr__(self, "position", _vec(f"{p}.position", self.position))
         object.__setattr__(self, "orientation", _quat(f"{p}.orientation", self.orientation))
-        object.__setattr__(self, "size", _vec(f"{p}.size", self.size))
+        object.__setattr__(self, "size", _size(f"{p}.size", self.size))
         object.__setattr__(
             self, "handles",
             {str(k): _vec(f"{p}.handles.{k}", v) for k, v in dict(self.handles).items()})
@@ -426,6 +464,7 @@ class TaskSpec:
                     raise SpecError(f"{p}.handle", f"object {s.object!r} has no handle "
                                     f"{s.handle!r} (it has: {have})")
         self._check_zones()
+        self._check_geometry()
         # Name resolution and expression checks happen when compiling.
         from .model import TaskModel
 
@@ -452,6 +491,66 @@ class TaskSpec:
                     if in_aabb(pt, lo, hi):
                         raise SpecError(path, f"{list(pt)} lies in {other}'s zone "
                                               f"(robots.{other}.zone): {r.name} may not go there")
+
+    def _check_geometry(self) -> None:
+        """Everything on or above the table, fixtures on it, and every point an arm must go to
+        within its reach: a spec that breaks one of these runs in no world (a target 2.5 m away
+        on a 1 m table "succeeded" in the kinematic world)."""
+        c, size = table_of(self.workspace)
+        top = c[2] + size[2] / 2
+        lo = (c[0] - size[0] / 2 - GEOMETRY_SLACK, c[1] - size[1] / 2 - GEOMETRY_SLACK)
+        hi = (c[0] + size[0] / 2 + GEOMETRY_SLACK, c[1] + size[1] / 2 + GEOMETRY_SLACK)
+        fixtures = (self.workspace or {}).get("fixtures") or {}
+        for name, f in dict(fixtures).items():
+            p = f"workspace.fixtures.{name}"
+            fc = _vec(f"{p}.position", (f or {}).get("position"))
+            fs = _size(f"{p}.size", (f or {}).get("size"))
+            if not all(lo[a] <= fc[a] - fs[a] / 2 and fc[a] + fs[a] / 2 <= hi[a]
+                       for a in (0, 1)):
+                raise SpecError(f"{p}.position", f"the fixture reaches past the table's edge "
+                                f"(table x {c[0] - size[0] / 2:g}..{c[0] + size[0] / 2:g}, "
+                                f"y {c[1] - size[1] / 2:g}..{c[1] + size[1] / 2:g})")
+            if fc[2] - fs[2] / 2 < top - GEOMETRY_SLACK:
+                raise SpecError(f"{p}.position", f"the fixture's bottom is "
+                                f"{top - (fc[2] - fs[2] / 2):.3f} m into the table top "
+                                f"(z = {top:g})")
+        objects = {o.name: o for o in self.objects}
+
+        def above(path: str, point: tuple[float, ...], o: ObjectSpec, what: str) -> None:
+            bottom = point[2] - _half_height(o.size, o.orientation)
+            if bottom < top - GEOMETRY_SLACK:
+                raise SpecError(path, f"{what} {o.name}'s bottom {top - bottom:.3f} m into the "
+                                f"table top (z = {top:g}; z is the box's centre)")
+
+        for o in self.objects:
+            above(f"objects.{o.name}.position", o.position, o, "puts")
+
+        def reach(r: RobotSpec, point: tuple[float, ...]) -> float:
+            b = r.base
+            return math.dist((b[0], b[1], b[2] + SHOULDER_HEIGHT), point)  # type: ignore
+
+        for r in self.robots:
+            if r.base is None:
+                continue
+            points = [(f"robots.{r.name}.home", r.home)]
+            for i, st in enumerate(r.subtasks, start=1):
+                p = f"robots.{r.name}.subtasks[{i}]"
+                if st.relative_to is None:
+                    above(f"{p}.target", st.target, objects[st.object], "puts")
+                    points.append((f"{p}.target", st.target))
+                if st.home is not None:
+                    points.append((f"{p}.home", st.home))
+            for path, pt in points:
+                if reach(r, pt) > ARM_REACH:
+                    raise SpecError(path, f"{list(pt)} is {reach(r, pt):.2f} m from "
+                                    f"{r.name}'s shoulder: beyond an arm's reach ({ARM_REACH} m)")
+        for o in self.objects:
+            handlers = [r for r in self.robots if r.base is not None
+                        and any(st.object == o.name for st in r.subtasks)]
+            if handlers and min(reach(r, o.position) for r in handlers) > ARM_REACH:
+                names = ", ".join(r.name for r in handlers)
+                raise SpecError(f"objects.{o.name}.position", f"{list(o.position)} is beyond the "
+                                f"reach ({ARM_REACH} m) of every arm that handles it ({names})")
 
     @property
     def n_agents(self) -> int:

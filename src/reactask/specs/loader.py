@@ -19,6 +19,7 @@ from ..core.task import _vec
 from ..core.task import (CollabTerm, HumanSpec, ObjectSpec, RobotSpec, SpecError,
                          SafetyParams, SubtaskSpec, TaskSpec, Tolerances,
                          TriggerParams)
+from .colors import COLORS
 
 
 MAX_BYTES = 256 << 10
@@ -259,7 +260,7 @@ def _object(name: str, v: Any, path: str) -> ObjectSpec:
     if "size" in d:
         kw["size"] = d["size"]
     if "color" in d:
-        kw["color"] = _str(d["color"], _join(path, "color"))
+        kw["color"] = _color(d["color"], _join(path, "color"))
     if "shape" in d:
         kw["shape"] = _str(d["shape"], _join(path, "shape"))
     if "mass" in d:
@@ -310,6 +311,37 @@ def _robot(name: str, v: Any, path: str) -> RobotSpec:
     return RobotSpec(**kw)
 
 
+def _color(v: Any, path: str) -> str:
+    name = _str(v, path)
+    if name.lower() not in COLORS:
+        raise SpecError(path, f"unknown colour {name!r}; colours are {', '.join(COLORS)}")
+    return name
+
+
+def _workspace(v: Any, path: str) -> dict[str, Any]:
+    """``workspace``: the table and the fixtures on it, every field known (the geometry itself,
+    on the table and inside it, is TaskSpec's check)."""
+    if v is None:
+        return {}
+    d = _fields(v, path, {"table", "fixtures"})
+    out: dict[str, Any] = {}
+    if d.get("table") is not None:
+        tp = _join(path, "table")
+        t = _fields(d["table"], tp, {"center", "size", "color"})
+        out["table"] = {k: (_color(val, _join(tp, k)) if k == "color" else
+                            list(_vec(_join(tp, k), val))) for k, val in t.items()}
+    if d.get("fixtures") is not None:
+        fp = _join(path, "fixtures")
+        fixtures = {}
+        for name, f in _named(d["fixtures"], fp, "fixtures").items():
+            p = _join(fp, str(name))
+            f = _fields(f, p, {"position", "size", "color"}, {"position", "size"})
+            fixtures[str(name)] = {k: (_color(val, _join(p, k)) if k == "color" else
+                                       list(_vec(_join(p, k), val))) for k, val in f.items()}
+        out["fixtures"] = fixtures
+    return out
+
+
 def _named(v: Any, path: str, what: str) -> dict[str, Any]:
     if not isinstance(v, dict) or not v:
         raise SpecError(path, f"expected a mapping of {what} by name, got {_kind(v)}")
@@ -345,9 +377,7 @@ def task_from_data(data: Any, *, source: str | None = None) -> TaskSpec:
                                                             "contact"})
     trig = _fields(d.get("trigger") or {}, "trigger", set(TriggerParams.__dataclass_fields__))
     safety = _fields(d.get("safety") or {}, "safety", set(SafetyParams.__dataclass_fields__))
-    workspace = d.get("workspace") or {}
-    if not isinstance(workspace, dict):
-        raise SpecError("workspace", f"expected a mapping, got {_kind(workspace)}")
+    workspace = _workspace(d.get("workspace"), "workspace")
     return TaskSpec(
         name=_str(d["name"], "name"),
         description=str(d.get("description", "")),

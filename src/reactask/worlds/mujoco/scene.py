@@ -44,6 +44,7 @@ from typing import Mapping, Sequence
 import mujoco
 import numpy as np
 
+from ...core.support import table_box
 from ...core.task import ObjectSpec, TaskSpec
 from ...specs.colors import COLORS
 from . import arm as A
@@ -250,10 +251,9 @@ def _lookat_xyaxes(pos: Sequence[float], target: Sequence[float]) -> str:
 
 
 def _table(spec: TaskSpec) -> tuple[np.ndarray, np.ndarray]:
-    t = dict(spec.workspace.get("table") or {})
-    center = np.asarray(t.get("center", (0.0, 0.1, -0.02)), float)
-    size = np.asarray(t.get("size", (1.2, 0.8, 0.04)), float)
-    return center, size
+    # the same table as the core's (its default was 1.2 m wide here, 1.0 m there)
+    center, size = table_box(spec.workspace)
+    return np.asarray(center, float), np.asarray(size, float)
 
 
 def _targets(spec: TaskSpec) -> list[np.ndarray]:
