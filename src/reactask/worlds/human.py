@@ -59,6 +59,9 @@ class RobotSeen(NamedTuple):
     # its fingers are closed around what it holds (a grasp), not a closed finger that presses
     # or pushes (which looks closed too)
     grasping: bool = False
+    # the arm's shape as the world has it (MuJoCo: its collision capsules); None: the person
+    # pictures a UR5e-class arm from its base to the gripper (bodies.arm_body)
+    body: Body | None = None
 
 
 def minimum_jerk(tau: float) -> float:
@@ -425,8 +428,8 @@ class ScriptedHuman:
         person's arm keeps clear of it all the same)."""
         if not self.inside:
             return []
-        return [(arm_body(self._bases.get(r.name), r.tcp), r.name in skip)
-                for r in (self._seen or ())]
+        return [(r.body if r.body is not None else arm_body(self._bases.get(r.name), r.tcp),
+                 r.name in skip) for r in (self._seen or ())]
 
     def _clearance(self, hand: Sequence[float], robots: list[tuple[Body, bool]]) -> float:
         """The gap (m) between this person's body with the palm at ``hand`` and the robots."""

@@ -65,6 +65,10 @@ def _part(geom: str) -> str:
     return "gripper"  # coupling, housing, fingers, pads
 
 
+# m/s: an arm slower than this is at rest (below the evaluation's 5 mm/s "moving")
+SETTLED_SPEED = 0.002
+
+
 def _capped(speed: float | None, max_speed: float, scale: float) -> float | None:
     """A profile speed no faster than ``scale`` (Decision.speed_scale) of the robot's."""
     if scale >= 1.0:
@@ -292,7 +296,8 @@ class MujocoWorld(PeopleWorld):
                 holding = self._gripped(r.name)
             seen.append(RobotSeen(r.name, tuple(self.scene.tcp_pose(self.data, r.name)[0]),
                                   self._closed[r.name], self._tcp_speed[r.name], holding,
-                                  self._grasping[r.name] and holding is not None))
+                                  self._grasping[r.name] and holding is not None,
+                                  self._arm_body(r.name)))
         for human in self.humans:
             start = np.array(human.pos, dtype=float)
             before = dict(objs)
@@ -372,8 +377,20 @@ class MujocoWorld(PeopleWorld):
             self._settle[name] = self._last[name] = None
             return None
         if st["stage"] == "move":
-            ref = prof.step(st["aim"], _capped(st["speed"], prof.max_speed, d.speed_scale))
-            if (float(np.linalg.norm(prof.velocity)) < 1e-3
+            # A hand is on what the fingers close on (a hand-over): the engine holds the arm
+            # still ("hand-on-object"), so the settle closes where the arm is instead of moving
+            # the last few millimetres to the grasp point with the fingers closing (seen: a
+            # gripper that carried a held-out block 1 cm at 0.08 m/s while closing: a tug).
+            still = d.waiting and d.reason in ("hand-on-object", "too-heavy")
+            if still:
+                # ... and only once the arm is at rest (closing while it still coasts at 1-2
+                # cm/s is the same tug, smaller)
+                st["closed"] = False
+                if self._tcp_speed[name] >= SETTLED_SPEED and self.time < st["until"]:
+                    return prof.stop()
+            ref = (prof.stop() if still else
+                   prof.step(st["aim"], _capped(st["speed"], prof.max_speed, d.speed_scale)))
+            if (still or float(np.linalg.norm(prof.velocity)) < 1e-3
                     and float(np.linalg.norm(prof.position - st["aim"])) < 1e-3
                     or self.time >= st["until"]):
                 if st["then"] is None:
