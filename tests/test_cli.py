@@ -220,3 +220,20 @@ def test_a_scenario_names_its_task_by_a_path_beside_it(tmp_path):
     # and one written for another cell is still refused, by name
     r = cli("run", "stacking", "--scenario", str(p), ok=False)
     assert r.returncode == 1 and "my-cell" in r.stderr
+
+
+def test_piped_tables_keep_a_row_on_one_line():
+    """A table read through a pipe (grep, a script) is not wrapped at rich's 80 columns (unless
+    COLUMNS says how wide: pytest sets it to 80 for its own children, so it is taken out)."""
+    import os
+
+    env = {k: v for k, v in os.environ.items() if k != "COLUMNS"}
+    r = subprocess.run([sys.executable, "-m", "reactask.cli.main", "scenarios"],
+                       capture_output=True, text=True, timeout=300, env=env)
+    row = next(line for line in r.stdout.splitlines() if "│ A-a " in line)
+    assert "takes the bar over from A1" in row and "leaves." in row, row
+    narrow = subprocess.run([sys.executable, "-m", "reactask.cli.main", "scenarios"],
+                            capture_output=True, text=True, timeout=300,
+                            env={**env, "COLUMNS": "80"})
+    row = next(line for line in narrow.stdout.splitlines() if "│ A-a " in line)
+    assert "leaves." not in row  # wrapped to the width asked for

@@ -31,8 +31,20 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     help="Human-aware reactive task planning of sequential robotic manipulation tasks.",
 )
-out = Console(soft_wrap=True)
-err = Console(stderr=True, soft_wrap=True)
+# Piped output is read by grep and scripts: one table row a line, not wrapped at rich's 80
+# columns for a non-terminal (COLUMNS, when set, still rules).
+PIPE_WIDTH = 240
+
+
+def _console(stderr: bool = False) -> Console:
+    c = Console(stderr=stderr, soft_wrap=True)
+    if not c.is_terminal and "COLUMNS" not in os.environ:
+        c = Console(stderr=stderr, soft_wrap=True, width=PIPE_WIDTH)
+    return c
+
+
+out = _console()
+err = _console(stderr=True)
 
 
 def _version(value: bool) -> None:
