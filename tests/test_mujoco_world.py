@@ -33,11 +33,10 @@ PHYSICS_DIFFERS: dict = {
     # (Until N22, P-(c)'s second A2 cut differed here: h_e stopped A2 2 cm before c1's fix point
     # and it left to reset, [0 0 1 0] -> 3. With speed and separation monitoring A2 stops short
     # of the hand in both worlds and takes the same cut, [1 1 1 0] -> 1.)
-    # S-(g): the person keeps 1 cm from the grippers they see (N22); in MuJoCo A1's open gripper
-    # is still by O5's side when the hand comes, so the hand waits until A1 has risen from it
-    # and touches O5 with A1 gone from it: [0 1 0 0] -> 3 (the same leave) instead of the
-    # paper's [0 0 0 0] -> 3 with A1 still there.
-    ("S-g", 0): {"agent": "A1", "subtask": 5, "features": [0, 1, 0, 0], "cut_phase": 3},
+    # (Until 2026-12-18 S-(g)'s first cut differed: the person pictured the arm from its base
+    # to the gripper and waited for A1's gripper to rise from O5's side, [0 1 0 0] -> 3. Seeing
+    # the MuJoCo arm's own capsules, the hand reaches O5 with A1 still there, as in the paper:
+    # [0 0 0 0] -> 3.)
 }
 
 

@@ -454,17 +454,20 @@ class ScriptedHuman:
         the nearest gripper), the one that opens the gap most; none if none does."""
         p = self.pos
         ways = [step_toward(p, self.start, step)[0], [p[0], p[1], p[2] + step]]
-        # (and sideways: a hand caught under an arm slides out to a side)
-        ways += [[p[0] + dx, p[1] + dy, p[2]]
-                 for dx, dy in ((step, 0.0), (-step, 0.0), (0.0, step), (0.0, -step))]
         r = min(self._seen or (), key=lambda r: math.dist(r.tcp, p), default=None)
         if r is not None:
             away, _ = step_toward(p, [2 * p[i] - r.tcp[i] for i in range(3)], step)
             ways.append(away)
-        ways = [q for q in ways if q[2] >= p[2] - 1e-9]  # never down into the table
-        best = max(ways, key=lambda q: self._clearance(q, robots))
-        if self._clearance(best, robots) > c:
-            self.pos = best
+        # ... and only if none of those opens the gap, to a side (a hand caught under an arm
+        # slides out sideways)
+        sideways = [[p[0] + dx, p[1] + dy, p[2]]
+                    for dx, dy in ((step, 0.0), (-step, 0.0), (0.0, step), (0.0, -step))]
+        for options in (ways, sideways):
+            options = [q for q in options if q[2] >= p[2] - 1e-9]  # never down into the table
+            best = max(options, key=lambda q: self._clearance(q, robots))
+            if self._clearance(best, robots) > c:
+                self.pos = best
+                return
 
     def _leg_clear(self, a: Sequence[float], b: Sequence[float],
                    robots: list[tuple[Body, bool]]) -> bool:
