@@ -141,8 +141,7 @@ class ScriptedHuman:
                 o = objects.get(arg)
                 if o is None:
                     return False
-                half = max(next(x.size for x in self.spec.objects if x.name == arg)) / 2
-                if not any(r.closed and math.dist(r.tcp, o) <= half + GRIPPER_ON for r in seen):
+                if not any(r.closed and self._at(r, arg, o) for r in seen):
                     return False
             elif key == "carrying":
                 if not any(r.holding == arg for r in seen):
@@ -394,9 +393,13 @@ class ScriptedHuman:
         o = objects.get(name)
         if o is None or not self._seen:
             return False
-        half = max(next(x.size for x in self.spec.objects if x.name == name)) / 2
-        return any(r.grasping and r.holding == name and math.dist(r.tcp, o) <= half + GRIPPER_ON
+        return any(r.grasping and r.holding == name and self._at(r, name, o)
                    for r in self._seen)
+
+    def _at(self, r: RobotSeen, name: str, o: Sequence[float]) -> bool:
+        """Robot ``r``'s gripper is on object ``name`` at ``o`` (within GRIPPER_ON of it)."""
+        half = max(next(x.size for x in self.spec.objects if x.name == name)) / 2
+        return math.dist(r.tcp, o) <= half + GRIPPER_ON
 
     def _later_move(self) -> int | None:
         """The next move of this step's actions after the current one, if one comes before the
