@@ -15,6 +15,7 @@ $(STAMP): pyproject.toml
 
 check: setup
 	$(BIN)/ruff check --select F,E9 src tests
+	$(BIN)/mypy src/reactask/core src/reactask/specs src/reactask/analysis
 
 test: setup
 	$(BIN)/python -m pytest -q

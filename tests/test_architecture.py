@@ -13,6 +13,7 @@ SRC = Path(reactask.core.__file__).resolve().parents[1]
 ALLOWED = {
     "core": set(),
     "specs": {"core"},
+    "analysis": {"core", "specs"},
     "worlds": {"core", "specs"},
     "eval": {"core", "specs", "worlds", "baselines", "deploy", "record"},
     "baselines": {"core"},
@@ -21,8 +22,8 @@ ALLOWED = {
     "deploy": {"core", "specs", "worlds", "record"},
     "record": {"core", "specs", "deploy"},
     "perception": {"core"},
-    "cli": {"core", "specs", "worlds", "eval", "viz", "baselines", "deploy", "record",
-            "perception"},
+    "cli": {"core", "specs", "analysis", "worlds", "eval", "viz", "baselines", "deploy",
+            "record", "perception"},
 }
 CORE_THIRD_PARTY = {"numpy"}
 STDLIB_OK = {"__future__", "copy", "dataclasses", "enum", "itertools", "math", "re", "typing",

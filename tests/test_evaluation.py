@@ -88,7 +88,7 @@ def test_tables_cli_text_and_json():
         assert title in p.stdout
     p = subprocess.run([sys.executable, "-m", "reactask.cli.main", "tables", "--world", "moon"],
                        capture_output=True, text=True, timeout=60)
-    assert p.returncode == 2 and "kinematic or mujoco" in p.stderr
+    assert p.returncode == 2 and "'kinematic'" in p.stderr and "'mujoco'" in p.stderr
 
 
 # -- ablations ---------------------------------------------------------------------------------

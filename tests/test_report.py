@@ -101,7 +101,11 @@ def _check_images(index: Path, page: _Page) -> None:
         assert "/" not in src and not src.startswith(("http", "data:"))
         f = index.parent / src
         assert f.is_file(), src
-        assert f.read_bytes()[:8] == PNG, src
+        if src.endswith(".svg"):  # the task graphs (reactask graph)
+            head = f.read_bytes()[:400]
+            assert head.startswith(b"<?xml") and b"<svg" in head, src
+        else:
+            assert f.read_bytes()[:8] == PNG, src
 
 
 def test_report_on_two_cases(tmp_path, s_c):
@@ -165,6 +169,7 @@ def test_cli_report(tmp_path):
     page = _read(index)
     _check_images(index, page)
     assert "S-a" in " ".join(page.text)
+    assert "graph-stacking.svg" in page.imgs  # the task's structure, only the case's task
 
 
 def test_cli_report_unknown_case(tmp_path):

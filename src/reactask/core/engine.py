@@ -10,7 +10,7 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -25,7 +25,7 @@ from .support import SupportModel
 from .task import TaskSpec
 from .trigger import RateEstimator, contribution_trigger
 from .types import (Decision, Mode, ModeSwitch, Observation, ObservationError, Phase,
-                    Presence, Tick)
+                    Presence, Tick, Vec3)
 
 _PHASES = (None, Phase.APPROACH, Phase.MANIPULATE, Phase.LEAVE)
 _INF = math.inf
@@ -118,16 +118,16 @@ class RobotState:
     grip: bool = False
     ssm_stop: bool = False  # trigger "ssm": a person within the protective separation
     protective: bool = False  # separation: in a protective stop (HM, "separation")
-    stop_aim: tuple[float, ...] | None = None  # ... where it was going when it stopped
+    stop_aim: Vec3 | None = None  # ... where it was going when it stopped
     holding: tuple[int, tuple[float, float, float]] | None = None  # object, offset from the TCP
     yielded: int | None = None  # an object a hand pulled out of the gripper, while a hand has it
     grasp: dict[int, tuple[tuple[float, ...], tuple[float, ...]]] = field(default_factory=dict)
     completed: set[int] = field(default_factory=set)  # manipulate phase ended since activation
     activated: dict[int, int] = field(default_factory=dict)  # subtask -> activation number
     first_entry: dict[tuple[int, int], float] = field(default_factory=dict)
-    stop: tuple[float, ...] | None = None  # where the robot holds in HM
+    stop: Vec3 | None = None  # where the robot holds in HM
     # h_e's estimators while the robot stands still: (subtask, [(estimator, feature, sign)])
-    watch: tuple[int, list[tuple[RateEstimator, object, bool]]] | None = None
+    watch: tuple[int, list[tuple[RateEstimator, Callable[[Ctx], float], bool]]] | None = None
     hm_last_contrib: float = -_INF
     cut: Cut | None = None
     waiting: bool = False  # the last decision in AM was a wait
@@ -303,11 +303,11 @@ class Engine:
             quat = np.tile(np.array([1.0, 0.0, 0.0, 0.0]), (len(names), 1))
             for n, q in orientations.items():
                 quat[index[n]] = _numbers(f"orientations[{n!r}]", q, 4)
-        st = None
+        st: Any = None
         if stamps:
             st = np.full(len(names), float(time))
-            for n, v in stamps.items():
-                st[index[n]] = _numbers(f"stamps[{n!r}]", (v,), 1)[0]
+            for n, stamp in stamps.items():
+                st[index[n]] = _numbers(f"stamps[{n!r}]", (stamp,), 1)[0]
         arms = None
         if body:
             if not isinstance(body, Mapping):
@@ -587,7 +587,7 @@ class Engine:
                                if sep else d)
         if rs.stop is None:  # stopped since the start: hold where it is now
             p = ctx.P[cr.idx]
-            rs.stop = tuple(p) if p is not FAR_AWAY else None
+            rs.stop = (p[0], p[1], p[2]) if p is not FAR_AWAY else None
         h_e = False
         if present and not invalid and not rs.between:
             self._contributing(cr, rs, ctx, t)
@@ -814,7 +814,7 @@ class Engine:
             st = cr.subtasks[rs.i - 1]
             tp = self._trig
             d2 = (lambda c, st=st: math.dist(c.P[st.obj], st.target_now(c)))
-            feats = [(d2, True)]
+            feats: list[tuple[Callable[[Ctx], float], bool]] = [(d2, True)]
             if self.options.collaboration:
                 feats += list(st.rbar2_literals)
             rs.watch = (rs.i, [(RateEstimator(fn(ctx), t, tp.tau_fast, tp.tau_slow), fn, dec)
@@ -859,7 +859,7 @@ class Engine:
         rs.mode = Mode.HM
         rs.cut = None
         p = ctx.P[cr.idx]
-        rs.stop = tuple(p) if p is not FAR_AWAY else None
+        rs.stop = (p[0], p[1], p[2]) if p is not FAR_AWAY else None
 
     def _hold(self, k: int, cr: CompiledRobot, rs: RobotState, ctx: Ctx, reason: str
               ) -> Decision:
@@ -1156,7 +1156,7 @@ class Engine:
                     rs.grasp.setdefault(rs.i, (tuple(P[st.obj]), tuple(x)))
                 # Engaged and held by r̄: stay put. Chasing the grasp point of an object one is
                 # holding would drag it along (the grasp is never exactly at the point).
-                aim = tuple(eng) if r1 else tuple(x)
+                aim = (eng[0], eng[1], eng[2]) if r1 else (x[0], x[1], x[2])
                 return Decision(cr.name, Mode.AM, rs.i, Phase.APPROACH, not r1, aim, rs.grip)
             if j == 2:
                 r1 = dist(x, st.engage(ctx)) > ENGAGE_HYSTERESIS * tol.engage

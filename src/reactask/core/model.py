@@ -255,13 +255,14 @@ class TaskModel:
         self.tol = tol
         self.bounds = cell_bounds(spec)
         # Pass 1: geometry of every subtask (needed to resolve references in pass 2).
-        self._geom: dict[tuple[str, int], tuple[PointFn, Vec3, Vec3, Vec3, int]] = {}
+        self._geom: dict[tuple[str, int], tuple[PointFn, Vec3, Vec3, Vec3, int, tuple]] = {}
         for r in spec.robots:
             for i, s in enumerate(r.subtasks, start=1):
                 o = self.objects[s.object]
                 off = o.handles[s.handle] if s.handle else (0.0, 0.0, 0.0)
                 oi = self.index[s.object]
-                tgt_eng = tuple(a + b for a, b in zip(s.target, rotate(o.orientation, off)))
+                tgt_eng: Vec3 = tuple(a + b for a, b in  # type: ignore[assignment]
+                                      zip(s.target, rotate(o.orientation, off)))
                 self._geom[(r.name, i)] = (_point(oi, off), s.target, tgt_eng,
                                            s.home or r.home, oi, (oi, tuple(off)))
         self.robots: list[CompiledRobot] = []
@@ -269,7 +270,9 @@ class TaskModel:
             subs = []
             for i, s in enumerate(r.subtasks, start=1):
                 subs.append(self._compile_subtask(k, r, i, s))
-            start_fn, start_deps, start_refs = None, frozenset(), frozenset()
+            start_fn: Callable | None = None
+            start_deps: frozenset[int] = frozenset()
+            start_refs: frozenset = frozenset()
             if r.start is not None:
                 tree, deps = self._compile_term(k, r.start, f"robots.{r.name}.start")
                 start_fn, start_deps, start_refs = _to_fn(tree), frozenset(deps), self.last_refs
@@ -562,11 +565,13 @@ def cell_bounds(spec: "TaskSpec") -> tuple[Vec3, Vec3]:
                                      if isinstance(ws.get("fixtures"), dict) else [])
     for b in boxes:
         try:
-            c = _vec("", b.get("center", b.get("position")))
-            half = [v / 2.0 for v in _vec("", b.get("size", (0.0, 0.0, 0.0)))]
+            c = _vec("", b.get("center", b.get("position")))  # type: ignore[union-attr]
+            halves = [v / 2.0 for v in
+                      _vec("", b.get("size", (0.0, 0.0, 0.0)))]  # type: ignore[union-attr]
         except (SpecError, AttributeError):
             continue
-        pts += [tuple(a - h for a, h in zip(c, half)), tuple(a + h for a, h in zip(c, half))]
+        pts += [tuple(a - h for a, h in zip(c, halves)),
+                tuple(a + h for a, h in zip(c, halves))]
     lo = tuple(min(p[a] for p in pts) - CELL_MARGIN for a in range(3))
     hi = tuple(max(p[a] for p in pts) + CELL_MARGIN for a in range(3))
     return lo, hi  # type: ignore[return-value]

@@ -256,6 +256,12 @@ SAFETY_RANGES: dict[str, tuple[float, float, bool, str, str]] = {
                      "person is 25 kg"),
 }
 
+# name -> (lo, hi, lo open, unit, what goes wrong outside): an object's own numbers
+# (``objects.NAME``).
+OBJECT_RANGES: dict[str, tuple[float, float, bool, str, str]] = {
+    "mass": (0.0, 1000.0, True, "kg", "no cell's arms carry more"),
+}
+
 # kg/m^3: the density of an object whose ``mass`` the spec does not give (aluminium): heavier
 # than the plastic, wood and cardboard of the shipped cells, so that an unstated mass errs
 # toward "too heavy to hand to a person" (Sec. V.D; paper-notes N22).
@@ -328,7 +334,7 @@ class ObjectSpec:
         p = f"objects.{self.name}"
         if self.mass is not None:
             m = _positive(f"{p}.mass", self.mass)
-            _in_range(f"{p}.mass", m, 0.0, 1000.0, True, "kg", "no cell's arms carry more")
+            _in_range(f"{p}.mass", m, *OBJECT_RANGES["mass"])
             object.__setattr__(self, "mass", m)
         object.__setattr__(self, "position", _vec(f"{p}.position", self.position))
         object.__setattr__(self, "orientation", _quat(f"{p}.orientation", self.orientation))
@@ -397,7 +403,7 @@ class RobotSpec:
                 lo, hi = self.zone
             except (TypeError, ValueError):
                 raise SpecError(p, "expected {min: [x, y, z], max: [x, y, z]}") from None
-            lo, hi = _vec(f"{p}.min", lo), _vec(f"{p}.max", hi)
+            lo, hi = _vec(f"{p}.min", lo), _vec(f"{p}.max", hi)  # type: ignore[assignment]
             if not all(a < b for a, b in zip(lo, hi)):
                 raise SpecError(p, f"min {list(lo)} must be below max {list(hi)} on every axis")
             object.__setattr__(self, "zone", (lo, hi))

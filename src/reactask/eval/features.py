@@ -152,15 +152,18 @@ def run_with_features(spec: TaskSpec, scenario: Scenario | None = None, world: A
     return result, rec.to_json()
 
 
-def case_data(name: str, world: Any = "kinematic", **kw: Any) -> dict[str, Any]:
-    """Everything the report shows of one shipped interaction case (e.g. ``"S-c"``):
-    ``{"name", "task", "description", "paper", "world", "result", "features"}``."""
-    from ..specs import find_scenario, find_task
+def case_data(name: str, world: Any = "kinematic", *, spec: Any = None,
+              **kw: Any) -> dict[str, Any]:
+    """Everything the report shows of one interaction case, shipped (e.g. ``"S-c"``) or a
+    scenario file: ``{"name", "task", "description", "paper", "world", "result", "features"}``.
+    ``spec`` is the task to run it on (default: the scenario's own ``task:``)."""
+    from ..specs import find_scenario, scenario_task
 
     sc = find_scenario(name)
-    spec = find_task(sc.task)
+    if spec is None:
+        spec = scenario_task(sc)
     result, feats = run_with_features(spec, sc, world=world, **kw)
-    return {"name": sc.name, "task": sc.task, "description": sc.description,
+    return {"name": sc.name, "task": spec.name, "description": sc.description,
             "paper": sc.paper, "world": world if isinstance(world, str) else type(world).__name__,
             "agents": [r.name for r in spec.robots],
             "result": result.to_json(), "features": feats}

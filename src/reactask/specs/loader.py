@@ -2,7 +2,8 @@
 
 Every error names the file, the field's path and its line, and says what was expected: a user
 who mistyped a key gets ``tasks/mine.yaml:14: at robots.A1.subtasks[2].tagret: unknown field
-'tagret'; expected one of ...``, never a traceback.
+'tagret'; expected one of ...``, never a traceback. The keys each mapping may hold come from
+:mod:`reactask.specs.schema`, which also gives the JSON Schema and docs/spec.md.
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ from __future__ import annotations
 import os
 import stat
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import TYPE_CHECKING, AbstractSet, Any, Callable, Collection, Mapping
 
 import yaml
 
@@ -20,6 +21,9 @@ from ..core.task import (CollabTerm, HumanSpec, ObjectSpec, RobotSpec, SpecError
                          SafetyParams, SubtaskSpec, TaskSpec, Tolerances,
                          TriggerParams)
 from .colors import COLORS
+
+if TYPE_CHECKING:
+    from .schema import Obj
 
 
 MAX_BYTES = 256 << 10
@@ -54,13 +58,13 @@ class _Composer(yaml.SafeLoader):
         if self.check_event(yaml.AliasEvent):
             self.alias_lines[id(parent), index] = line
         if not self.check_event(yaml.CollectionStartEvent):
-            return super().compose_node(parent, index)
+            return super().compose_node(parent, index)  # type: ignore[return-value]
         self.depth += 1
         if self.depth > MAX_DEPTH:
             raise SpecError("", f"nested deeper than {MAX_DEPTH} levels", line=line)
         node = super().compose_node(parent, index)
         self.depth -= 1
-        return node
+        return node  # type: ignore[return-value]
 
 
 class _Doc:
@@ -107,9 +111,9 @@ class _Doc:
             items = []
             for n, v in enumerate(node.value, start=1):
                 p, at = f"{path}[{n}]", self.alias_lines.get((id(node), n - 1))
-                items.append(self.build(v, p, at, alias or (at and (p, at))))
+                items.append(self.build(v, p, at, alias or ((p, at) if at else None)))
             return items
-        _LOADER.flatten_mapping(node)  # YAML merge keys (<<)
+        _LOADER.flatten_mapping(node)  # type: ignore[arg-type] # YAML merge keys (<<)
         out: dict[str, Any] = {}
         for k, v in node.value:
             kl = k.start_mark.line + 1
@@ -121,13 +125,13 @@ class _Doc:
             if key in out:
                 raise SpecError(p, "this key appears twice", line=kl)
             at = self.alias_lines.get((id(node), k))
-            out[key] = self.build(v, p, at or kl, alias or (at and (p, at)))
+            out[key] = self.build(v, p, at or kl, alias or ((p, at) if at else None))
         return out
 
     @staticmethod
     def _scalar(node: yaml.Node, path: str, line: int) -> Any:
         try:
-            v = yaml.SafeLoader.construct_object(_LOADER, node)  # type: ignore[arg-type]
+            v = yaml.SafeLoader.construct_object(_LOADER, node)
             if type(v) is int:
                 float(v)  # every number is used as a float: 10^400 overflows it
         except OverflowError:
@@ -161,7 +165,18 @@ def _join(path: str, key: str) -> str:
     return f"{path}.{key}" if path else key
 
 
-def _fields(d: Any, path: str, allowed: set[str], required: set[str] = frozenset()) -> dict:
+def _format(where: str) -> "Obj":
+    """The mapping at ``where`` in the task format (``robots.*.subtasks[]``): the keys it may
+    and must hold come from :mod:`reactask.specs.schema`, the one description of the format.
+    (Imported here, on first use, rather than at the top: ``python -m reactask.specs.schema``
+    must be the first to import that module.)"""
+    from .schema import node
+
+    return node("task", where)
+
+
+def _fields(d: Any, path: str, allowed: AbstractSet[str],
+            required: Collection[str] = frozenset()) -> dict:
     if not isinstance(d, dict):
         raise SpecError(path, f"expected a mapping with fields {', '.join(sorted(allowed))}, "
                               f"got {_kind(d)}")
@@ -213,7 +228,7 @@ def _term(v: Any, path: str) -> CollabTerm | None:
         return None
     if isinstance(v, str):
         return _sub(lambda: CollabTerm(v, until=False), path)
-    d = _fields(v, path, {"while", "until"})
+    d = _fields(v, path, _format("robots.*.start").keys)
     if len(d) != 1:
         raise SpecError(path, "give exactly one of 'while' (r̄ = expr) or 'until' (r̄ = not expr)")
     (key, text), = d.items()
@@ -224,7 +239,7 @@ def _term(v: Any, path: str) -> CollabTerm | None:
 def _matrix(v: Any, path: str) -> CoefficientMatrix:
     if v is None:
         return builtin_matrix(3)
-    d = _fields(v, path, {"matrix", "truth_table", "name"})
+    d = _fields(v, path, _format("reaction").keys)
     if ("matrix" in d) == ("truth_table" in d):
         raise SpecError(path, "give either 'matrix: 1|2|3' or a 'truth_table'")
     if "matrix" in d:
@@ -238,7 +253,8 @@ def _matrix(v: Any, path: str) -> CoefficientMatrix:
     parsed = []
     for n, row in enumerate(rows, start=1):
         rp = f"{path}.truth_table[{n}]"
-        r = _fields(row, rp, {"f", "phase"}, {"f", "phase"})
+        f = _format("reaction.truth_table[]")
+        r = _fields(row, rp, f.keys, f.required)
         parsed.append((str(r["f"]), r["phase"]))
     try:
         return CoefficientMatrix.from_truth_table(str(d.get("name", "custom")), parsed)
@@ -247,8 +263,8 @@ def _matrix(v: Any, path: str) -> CoefficientMatrix:
 
 
 def _object(name: str, v: Any, path: str) -> ObjectSpec:
-    d = _fields(v, path, {"position", "orientation", "handles", "present", "size", "color",
-                          "shape", "mass"}, {"position"})
+    f = _format("objects.*")
+    d = _fields(v, path, f.keys, f.required)
     handles = d.get("handles") or {}
     if not isinstance(handles, dict):
         raise SpecError(_join(path, "handles"), "expected a mapping name: [x, y, z]")
@@ -268,12 +284,9 @@ def _object(name: str, v: Any, path: str) -> ObjectSpec:
     return ObjectSpec(**kw)
 
 
-_SUBTASK_FIELDS = {"object", "target", "pattern", "handle", "home", "relative_to", "approach",
-                   "manipulate", "leave", "label"}
-
-
 def _subtask(v: Any, path: str) -> SubtaskSpec:
-    d = _fields(v, path, _SUBTASK_FIELDS, {"object", "target"})
+    f = _format("robots.*.subtasks[]")
+    d = _fields(v, path, f.keys, f.required)
     kw: dict[str, Any] = {"object": _str(d["object"], _join(path, "object")),
                           "target": d["target"]}
     if "pattern" in d:
@@ -290,8 +303,8 @@ def _subtask(v: Any, path: str) -> SubtaskSpec:
 
 
 def _robot(name: str, v: Any, path: str) -> RobotSpec:
-    d = _fields(v, path, {"home", "base", "speed", "start", "subtasks", "zone"},
-                {"home", "subtasks"})
+    f = _format("robots.*")
+    d = _fields(v, path, f.keys, f.required)
     subs = d["subtasks"]
     if not isinstance(subs, list) or not subs:
         raise SpecError(_join(path, "subtasks"), "expected a non-empty list of subtasks")
@@ -306,7 +319,8 @@ def _robot(name: str, v: Any, path: str) -> RobotSpec:
     if "speed" in d:
         kw["speed"] = d["speed"]
     if "zone" in d:
-        z = _fields(d["zone"], _join(path, "zone"), {"min", "max"}, {"min", "max"})
+        zf = _format("robots.*.zone")
+        z = _fields(d["zone"], _join(path, "zone"), zf.keys, zf.required)
         kw["zone"] = (z["min"], z["max"])
     return RobotSpec(**kw)
 
@@ -323,19 +337,20 @@ def _workspace(v: Any, path: str) -> dict[str, Any]:
     on the table and inside it, is TaskSpec's check)."""
     if v is None:
         return {}
-    d = _fields(v, path, {"table", "fixtures"})
+    d = _fields(v, path, _format("workspace").keys)
     out: dict[str, Any] = {}
     if d.get("table") is not None:
         tp = _join(path, "table")
-        t = _fields(d["table"], tp, {"center", "size", "color"})
+        t = _fields(d["table"], tp, _format("workspace.table").keys)
         out["table"] = {k: (_color(val, _join(tp, k)) if k == "color" else
                             list(_vec(_join(tp, k), val))) for k, val in t.items()}
     if d.get("fixtures") is not None:
         fp = _join(path, "fixtures")
         fixtures = {}
+        ff = _format("workspace.fixtures.*")
         for name, f in _named(d["fixtures"], fp, "fixtures").items():
             p = _join(fp, str(name))
-            f = _fields(f, p, {"position", "size", "color"}, {"position", "size"})
+            f = _fields(f, p, ff.keys, ff.required)
             fixtures[str(name)] = {k: (_color(val, _join(p, k)) if k == "color" else
                                        list(_vec(_join(p, k), val))) for k, val in f.items()}
         out["fixtures"] = fixtures
@@ -356,27 +371,23 @@ def _humans(v: Any, path: str) -> tuple[HumanSpec, ...]:
     out = []
     for name, h in _named(v, path, "humans").items():
         hp = _join(path, name)
-        d = _fields(h or {}, hp, {"start"})
+        d = _fields(h or {}, hp, _format("humans.*").keys)
         start = _vec(_join(hp, "start"), d["start"]) if "start" in d else None
-        out.append(HumanSpec(name, start))
+        out.append(HumanSpec(name, start))  # type: ignore[arg-type]
     return tuple(out)
-
-
-_TOP = {"name", "description", "robots", "humans", "objects", "tolerances", "trigger",
-        "safety", "reaction", "workspace"}
 
 
 def task_from_data(data: Any, *, source: str | None = None) -> TaskSpec:
     """Build a TaskSpec from already-parsed YAML/JSON data (no line numbers)."""
-    d = _fields(data, "", _TOP, {"name", "robots", "objects"})
+    top = _format("")
+    d = _fields(data, "", top.keys, top.required)
     objects = tuple(_object(n, o, f"objects.{n}")
                     for n, o in _named(d["objects"], "objects", "objects").items())
     robots = tuple(_robot(n, r, f"robots.{n}")
                    for n, r in _named(d["robots"], "robots", "robots").items())
-    tol = _fields(d.get("tolerances") or {}, "tolerances", {"engage", "target", "home",
-                                                            "contact"})
-    trig = _fields(d.get("trigger") or {}, "trigger", set(TriggerParams.__dataclass_fields__))
-    safety = _fields(d.get("safety") or {}, "safety", set(SafetyParams.__dataclass_fields__))
+    tol = _fields(d.get("tolerances") or {}, "tolerances", _format("tolerances").keys)
+    trig = _fields(d.get("trigger") or {}, "trigger", _format("trigger").keys)
+    safety = _fields(d.get("safety") or {}, "safety", _format("safety").keys)
     workspace = _workspace(d.get("workspace"), "workspace")
     return TaskSpec(
         name=_str(d["name"], "name"),

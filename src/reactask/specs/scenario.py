@@ -30,7 +30,9 @@ down and leaves). ``motion: minimum_jerk`` (top level) moves the hand with a min
 profile (bell-shaped speed, zero at both ends) whose peak is the move's speed; ``constant``
 (the default) moves at that speed from start to stop.
 
-The same scenario files run in every world (reactask.worlds).
+The same scenario files run in every world (reactask.worlds). Every field, with its type and
+default: docs/spec.md, generated from :mod:`reactask.specs.schema` (where the keys allowed here
+come from).
 """
 
 from __future__ import annotations
@@ -42,10 +44,35 @@ from typing import Any, Mapping
 
 from ..core.task import SpecError, TaskSpec
 
-ACTIONS = ("enter", "move", "grasp", "release", "add", "wait", "exit")
-PHASES = ("approach", "manipulate", "leave", "wait", "idle")
-SEES = ("gripper_on", "carrying", "robot_near", "robot_away", "robot_stopped")
-MOTIONS = ("constant", "minimum_jerk")
+
+def _format(where: str) -> Any:
+    """The mapping at ``where`` in the scenario format (``steps[].when``): the keys it may and
+    must hold come from :mod:`reactask.specs.schema`, the one description of the format
+    (imported on first use: see :func:`reactask.specs.loader._format`)."""
+    from .schema import node
+
+    return node("scenario", where)
+
+
+def _words(name: str) -> tuple[str, ...]:
+    """ACTIONS, PHASES, SEES, MOTIONS: the words of the format, from the schema."""
+    if name == "ACTIONS":  # the action keys (one per action)
+        return _format("steps[].actions[]").one_of
+    if name == "PHASES":
+        return _format("steps[].when").field("phase").type.enum
+    if name == "SEES":
+        return _format("steps[].when.sees").names
+    if name == "MOTIONS":
+        return _format("").field("motion").type.enum
+    raise AttributeError(name)
+
+
+def __getattr__(name: str) -> tuple[str, ...]:
+    # ACTIONS, PHASES, SEES, MOTIONS as module attributes, as they were before the schema
+    try:
+        return _words(name)
+    except AttributeError:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
 
 
 @dataclass(frozen=True)
@@ -143,8 +170,9 @@ def _trigger(v: Any, path: str) -> Trigger:
     if isinstance(v, str):
         # "A1.3 manipulate" or "A1 idle"
         parts = v.split()
-        if len(parts) != 2 or parts[1] not in PHASES:
-            raise _err(path, f"expected 'ROBOT.i PHASE' with PHASE one of {', '.join(PHASES)}, "
+        phases = _words("PHASES")
+        if len(parts) != 2 or parts[1] not in phases:
+            raise _err(path, f"expected 'ROBOT.i PHASE' with PHASE one of {', '.join(phases)}, "
                              f"got {v!r}")
         who = parts[0].split(".")
         sub = int(who[1]) if len(who) == 2 and who[1].isdigit() else None
@@ -153,13 +181,13 @@ def _trigger(v: Any, path: str) -> Trigger:
         return Trigger(agent=who[0], subtask=sub, phase=parts[1])
     if not isinstance(v, dict):
         raise _err(path, f"expected a trigger string or mapping, got {v!r}")
-    allowed = {"agent", "subtask", "phase", "mode", "time", "after", "sees", "reaction"}
+    allowed = _format("steps[].when").keys
     for k in v:
         if k not in allowed:
             raise _err(f"{path}.{k}", f"unknown field {k!r}; expected one of "
                                       f"{', '.join(sorted(allowed))}")
-    if "phase" in v and v["phase"] not in PHASES:
-        raise _err(f"{path}.phase", f"expected one of {', '.join(PHASES)}")
+    if "phase" in v and v["phase"] not in _words("PHASES"):
+        raise _err(f"{path}.phase", f"expected one of {', '.join(_words('PHASES'))}")
     if "agent" in v and not (isinstance(v["agent"], str) and v["agent"]):
         raise _err(f"{path}.agent", f"expected a robot's name, got {v['agent']!r}")
     if "subtask" in v:
@@ -184,12 +212,13 @@ def _trigger(v: Any, path: str) -> Trigger:
 def _sees(v: Any, path: str) -> tuple[tuple[str, Any], ...]:
     if v is None:
         return ()
+    sees = _words("SEES")
     if not isinstance(v, dict) or not v:
-        raise _err(path, f"expected a mapping of {', '.join(SEES)}, got {v!r}")
+        raise _err(path, f"expected a mapping of {', '.join(sees)}, got {v!r}")
     out = []
     for k, arg in v.items():
-        if k not in SEES:
-            raise _err(f"{path}.{k}", f"unknown sight {k!r}; expected one of {', '.join(SEES)}")
+        if k not in sees:
+            raise _err(f"{path}.{k}", f"unknown sight {k!r}; expected one of {', '.join(sees)}")
         if k in ("gripper_on", "carrying") and not isinstance(arg, str):
             raise _err(f"{path}.{k}", f"expected an object's name, got {arg!r}")
         if k in ("robot_near", "robot_away") and not (_real(arg) and arg > 0):
@@ -201,16 +230,17 @@ def _sees(v: Any, path: str) -> tuple[tuple[str, Any], ...]:
 
 
 def _action(v: Any, path: str) -> Action:
+    actions = _words("ACTIONS")
     if isinstance(v, str):
         if v not in ("enter", "release", "exit"):
-            raise _err(path, f"unknown action {v!r}; actions are {', '.join(ACTIONS)}")
+            raise _err(path, f"unknown action {v!r}; actions are {', '.join(actions)}")
         return Action(v)
     if not isinstance(v, dict) or not v:
         raise _err(path, f"expected an action, got {v!r}")
     speed = v.get("speed")
     keys = [k for k in v if k != "speed"]
-    if len(keys) != 1 or keys[0] not in ACTIONS:
-        raise _err(path, f"expected one action of {', '.join(ACTIONS)} (and optionally "
+    if len(keys) != 1 or keys[0] not in actions:
+        raise _err(path, f"expected one action of {', '.join(actions)} (and optionally "
                          f"speed), got {sorted(v)}")
     kind = keys[0]
     arg = v[kind]
@@ -226,12 +256,12 @@ def _action(v: Any, path: str) -> Action:
 def scenario_from_data(d: Any, source: str | None = None) -> Scenario:
     if not isinstance(d, dict):
         raise _err("", "a scenario is a mapping with name, task and steps")
-    allowed = {"name", "task", "steps", "human", "description", "paper", "speed", "expect",
-               "rows", "motion"}
+    top = _format("")
+    allowed = top.keys
     for k in d:
         if k not in allowed:
             raise _err(k, f"unknown field {k!r}; expected one of {', '.join(sorted(allowed))}")
-    for k in ("name", "task", "steps"):
+    for k in top.required:
         if k not in d:
             raise _err("", f"missing field {k!r}")
     if d["steps"] is not None and not isinstance(d["steps"], list):
@@ -240,16 +270,17 @@ def scenario_from_data(d: Any, source: str | None = None) -> Scenario:
         if not isinstance(d[k], str) or not d[k]:
             raise _err(k, f"expected a name, got {d[k]!r}")
     steps = []
+    step = _format("steps[]")
     for n, s in enumerate(d["steps"] or [], start=1):
         p = f"steps[{n}]"
-        if not isinstance(s, dict) or "actions" not in s:
+        if not isinstance(s, dict) or any(k not in s for k in step.required):
             raise _err(p, "a step is {when: ..., actions: [...]}")
-        extra = set(s) - {"when", "actions", "patience", "otherwise"}
+        extra = set(s) - step.keys
         if extra:
-            raise _err(f"{p}.{sorted(extra)[0]}", "unknown field; a step has when, actions, "
-                                                  "patience, otherwise")
+            raise _err(f"{p}.{sorted(extra)[0]}", f"unknown field; a step has "
+                                                  f"{', '.join(step.names)}")
         for key in ("actions", "otherwise"):
-            if s.get(key) is not None and not isinstance(s[key], list):
+            if (s.get(key) is not None or key == "actions") and not isinstance(s[key], list):
                 raise _err(f"{p}.{key}", f"expected a list of actions, got {s[key]!r}")
         acts = tuple(_action(a, f"{p}.actions[{m}]") for m, a in enumerate(s["actions"], 1))
         patience = s.get("patience")
@@ -262,14 +293,16 @@ def scenario_from_data(d: Any, source: str | None = None) -> Scenario:
         steps.append(Step(_trigger(s.get("when"), f"{p}.when"), acts,
                           float(patience) if patience is not None else None, other))
     motion = d.get("motion", "constant")
-    if motion not in MOTIONS:
-        raise _err("motion", f"expected one of {', '.join(MOTIONS)}, got {motion!r}")
+    if motion not in _words("MOTIONS"):
+        raise _err("motion", f"expected one of {', '.join(_words('MOTIONS'))}, got {motion!r}")
     e = d.get("expect") or {}
     if not isinstance(e, dict):
         raise _err("expect", f"expected {{cut: [...], success: true|false}}, got {e!r}")
-    extra = set(e) - {"cut", "success"}
+    expect_keys = _format("expect")
+    extra = set(e) - expect_keys.keys
     if extra:
-        raise _err(f"expect.{sorted(extra)[0]}", "unknown field; expect has cut, success")
+        raise _err(f"expect.{sorted(extra)[0]}", f"unknown field; expect has "
+                                                 f"{', '.join(expect_keys.names)}")
     cut = e.get("cut") or ()
     if not isinstance(cut, (list, tuple)):
         raise _err("expect.cut", f"expected a list of cut-points, got {cut!r}")
@@ -289,13 +322,15 @@ def _rows(v: Any) -> tuple[PaperRowRef, ...]:
     if not isinstance(v, dict):
         raise _err("rows", "expected a mapping of table row -> {agent, subtask?, nth?}")
     out = []
+    row = _format("rows.*")
     for name, ref in v.items():
         p = f"rows.{name}"
-        if not isinstance(ref, dict) or "agent" not in ref:
+        if not isinstance(ref, dict) or any(k not in ref for k in row.required):
             raise _err(p, "expected {agent, subtask?, nth?}")
-        extra = set(ref) - {"agent", "subtask", "nth"}
+        extra = set(ref) - row.keys
         if extra:
-            raise _err(f"{p}.{sorted(extra)[0]}", "unknown field; expected agent, subtask, nth")
+            raise _err(f"{p}.{sorted(extra)[0]}", f"unknown field; expected "
+                                                  f"{', '.join(row.names)}")
         nth = ref.get("nth", 1)
         if not isinstance(nth, int) or nth == 0:
             raise _err(f"{p}.nth", f"expected a non-zero integer, got {nth!r}")
@@ -344,7 +379,8 @@ def check_scenario(sc: Scenario, spec: TaskSpec) -> None:
                 [(a, f"steps[{n}].actions[{k}]") for k, a in enumerate(st.actions, 1)]
                 + [(a, f"steps[{n}].otherwise[{k}]") for k, a in enumerate(st.otherwise, 1)],
                 start=1):
-            if a.kind in ("grasp", "add") and a.arg not in objects:
+            if a.kind in ("grasp", "add") and (not isinstance(a.arg, str)
+                                               or a.arg not in objects):
                 raise fail(p, f"no object {a.arg!r}; objects are {', '.join(objects)}")
             if a.kind == "add" and objects[a.arg].present:
                 raise fail(p, f"{a.arg} is present from the start; only objects with "
@@ -356,10 +392,10 @@ def check_scenario(sc: Scenario, spec: TaskSpec) -> None:
                     raise fail(p, e.message) from None
     for n, c in enumerate(sc.expect.cut, start=1):
         p = f"expect.cut[{n}]"
-        if not isinstance(c, dict) or not {"agent", "features", "cut_phase"} <= set(c):
+        if not isinstance(c, dict) or not set(_format("expect.cut[]").required) <= set(c):
             raise fail(p, "a cut is {agent, subtask?, features: [f1, f2, f3, f4], cut_phase, "
                           "next_subtask?}")
-        if c["agent"] not in robots:
+        if not isinstance(c["agent"], str) or c["agent"] not in robots:
             raise fail(f"{p}.agent", f"no robot {c['agent']!r}")
         f = c["features"]
         if not (isinstance(f, list) and len(f) == 4 and all(v in (0, 1) for v in f)):

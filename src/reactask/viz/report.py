@@ -179,6 +179,22 @@ baselines.</p>
 """
 
 
+def _structure_section(graphs: Mapping[str, Mapping[str, Any]], figs: _Figures) -> str:
+    """Each task drawn (reactask graph): which phase of which robot waits on which."""
+    from .taskgraph import draw_task_graph
+
+    parts = ['<h2 id="structure">Task structure</h2>',
+             "<p>Each robot's subtasks as approach / manipulate / leave; an arrow goes from the "
+             "phase of another robot that a collaboration condition r̄ reads to the phase it "
+             "holds (<code>reactask graph TASK</code>).</p>"]
+    for name, g in graphs.items():
+        path = draw_task_graph(g, figs.out_dir / f"graph-{_slug(name)}.svg")
+        figs.written.append(path)
+        parts.append(f"<h3>{_e(name)}</h3>")
+        parts.append(f'<img src="{_e(path.name)}" alt="{_e(f"structure of {name}")}">')
+    return "\n".join(parts)
+
+
 def _tables_section(tables: Mapping[str, Any] | None, why: str | None) -> str:
     parts = ['<h2 id="tables">Tables II-IV: features and cut-points</h2>']
     if tables is None:
@@ -492,8 +508,11 @@ def render_report(
     case_runner: Callable[[str, str], Mapping[str, Any]] | None = None,
     missing: Mapping[str, str] | None = None,
     title: str = "reactask — human-aware reactive task planning: report",
+    graphs: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> tuple[Path, list[Path]]:
-    """Like :func:`write_report`, and also the list of the figures written."""
+    """Like :func:`write_report`, and also the list of the figures written. ``graphs``: task
+    name -> its structure (``reactask.analysis.structure.task_graph(spec).to_dict()``), drawn
+    as one SVG per task."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     figs = _Figures(out)
@@ -508,7 +527,8 @@ def render_report(
         else:
             resolved.append(c)
     stamp = _dt.datetime.now().strftime("%Y-%m-%d %H:%M")
-    toc = ['<li><a href="#tables">Tables II-IV</a></li>',
+    toc = (['<li><a href="#structure">Task structure</a></li>'] if graphs else []) + [
+           '<li><a href="#tables">Tables II-IV</a></li>',
            '<li><a href="#cases">Interaction cases</a>'
            + (" (" + ", ".join(f'<a href="#case-{_e(_slug(str(c.get("name"))))}">'
                                f'{_e(c.get("name"))}</a>' for c in resolved) + ")"
@@ -521,6 +541,7 @@ def render_report(
          f"{len(resolved)} interaction case{'s' if len(resolved) != 1 else ''}</p>"),
         HOW_TO_READ,
         "<nav><h2>Contents</h2><ul>" + "".join(toc) + "</ul></nav>",
+        _structure_section(graphs, figs) if graphs else "",
         _tables_section(tables, why.get("tables")),
         _cases_section(resolved, figs, why.get("cases")),
         _ablations_section(ablations, figs, why.get("ablations")),

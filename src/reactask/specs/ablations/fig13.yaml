@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 name: fig13
 task: packing
 paper: Sec. V.F.3, Fig. 13

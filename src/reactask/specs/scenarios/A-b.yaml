@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 name: A-b
 task: assembly
 paper: Sec. V.B.2 A-(b), Table III

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 name: A-c
 task: assembly
 paper: Sec. V.B.2 A-(c), Table III, Fig. 11

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 name: P-a
 task: packing
 paper: Sec. V.B.3 P-(a)-1 and P-(a)-2, Table IV

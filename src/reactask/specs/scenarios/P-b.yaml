@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 name: P-b
 task: packing
 paper: Sec. V.B.3 P-(b), Table IV

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 name: P-c
 task: packing
 paper: Sec. V.B.3 P-(c)-1 and P-(c)-2, Table IV, Fig. 14

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 name: S-a
 task: stacking
 paper: Sec. V.B.1 S-(a), Table II

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 name: S-c
 task: stacking
 paper: Sec. V.B.1 S-(c), Table II, Fig. 12

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 name: S-e
 task: stacking
 paper: Sec. V.B.1 S-(e)-1 and S-(e)-2, Table II

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 name: S-f
 task: stacking
 paper: Sec. V.B.1 S-(f)-1 and S-(f)-2, Table II, Fig. 6

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/task.schema.json
 # Dual-arm assembly (Sec. V.A.2, Fig. 4): n = 3, left arm A1, right arm A2, the human H.
 # Two yellow blocks go on the table so that their purple patterns face each other, threaded on a
 # green bar; the blocks are pushed tight against each other along the bar; then both arms carry

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/task.schema.json
 # Dual-arm packing (Sec. V.A.3, Fig. 5): n = 3, left arm A1, right arm A2, the human H.
 # A long elastic object is packed into a compact box segment by segment. It springs back out if
 # nobody presses it down, so the arms alternate: one places a segment and holds it until the

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/task.schema.json
 # Single-arm stacking (Sec. V.A.1, Fig. 3): n = 2, the robot A1 and the human H.
 # Blue blocks go in a straight line at the bottom; yellow bricks go on top, each spanning two
 # adjacent blue blocks. The person may add a third blue block (O^4) and a second yellow brick
