@@ -93,6 +93,15 @@ def test_verify_runs_on_each_shipped_task_without_people():
         assert p.returncode == 0, (name, p.stdout[-2000:], p.stderr[-2000:])
 
 
+@pytest.mark.parametrize("command", ["verify", "graph"])
+def test_a_scenario_given_for_a_task_is_named_as_one(command):
+    from reactask.specs.registry import SCENARIOS_DIR
+
+    p = cli(command, str(SCENARIOS_DIR / "A-c.yaml"))
+    assert p.returncode == 1 and "Traceback" not in p.stderr
+    assert "is a scenario" in p.stderr and f"reactask {command} assembly" in p.stderr
+
+
 def test_graph_draws_a_shipped_task(tmp_path):
     svg = tmp_path / "assembly.svg"
     p = cli("graph", "assembly", "--out", str(svg))

@@ -182,6 +182,21 @@ def test_a_c_a2_redoes_its_push_and_a1_comes_back():
     assert compress(r, "A2")[-3:] == full(3)[-3:]
 
 
+def test_a_bar_moved_while_a1_goes_for_yl_completes():
+    """N23 (Monte-Carlo draw 32 of assembly, found by `reactask verify`): the bar moved while
+    A1 goes for YL. A1 gives S2 up with a leave that waits on nobody, lays the bar again,
+    places YL, and the task completes in its order (before N23: blocked, stuck for 90 s)."""
+    from pathlib import Path
+
+    sc = find_scenario(Path(__file__).parent / "scenarios" / "bar-moved.yaml")
+    r = run_episode(find_task("assembly"), sc, max_time=90)
+    assert r.success, r.failure
+    a1 = compress(r, "A1")
+    k = a1.index((2, "approach"))
+    # S1 again (the bar laid where it belongs), then S2 and the rest in order
+    assert (1, "manipulate") in a1[k:] and a1[-3:] == full(5)[-3:]
+
+
 def test_p_c_a2_waits_in_hm_while_a1_works_for_it():
     r = run_episode(find_task("packing"), find_scenario("P-c"))
     # A2 stops short of the person's hand at c1 (N22's protective stop; before N22, h_e held it

@@ -161,14 +161,21 @@ def test_each_shipped_task_without_interventions_completes_and_runs_every_phase(
     assert not report.truncated and report.states > 10
 
 
-def test_assembly_with_one_intervention_the_bar_moved_blocks_the_leave_and_the_start_gate():
-    """A person moves the bar off its place while A1 goes for YL: A1's cut-point (f4 = 1: the
-    bar's subtask re-opened) makes it leave S2, whose r̄ waits for A2's YR; A2 waits at its
-    start gate for A1's YL. The engine's start-gate wait names no subtask to redo: blocked
-    (README: "a bar moved while A1 goes for YL"; Monte-Carlo seed 0, episodes 32 and 35)."""
+def test_assembly_with_one_intervention_has_no_deadlock_since_a_given_up_leave_waits_on_nobody():
+    """N23: a person moves the bar off its place while A1 goes for YL; A1's cut-point (f4 = 1:
+    the bar's subtask re-opened) gives S2 up with a leave. Held by its r̄ ("until A2 has
+    finished S1") while A2's start gate waits for A1's YL, that leave was the deadlock this
+    verifier found first (Monte-Carlo seed 0, episodes 32 and 35). A leave that gives its
+    subtask up waits on nobody: none is left at one intervention."""
+    assert not _deadlocks(verify(find_task("assembly"), interventions=1))
+
+
+def test_a_given_up_leave_held_by_its_rbar_deadlocks_assembly_mutant(monkeypatch):
+    """The rule removed (every leave waits on its r̄, as before N23): the verifier finds the
+    deadlock again, with its shortest trace, and the engine blocks on the same waits."""
+    monkeypatch.setattr(V._Verifier, "leave_waits", staticmethod(lambda rs: True))
     spec = find_task("assembly")
-    report = verify(spec, interventions=1)
-    dead = _deadlocks(report)
+    dead = _deadlocks(verify(spec, interventions=1))
     assert len(dead) == 1
     d = dead[0]
     assert d.robots == ("A1", "A2")
@@ -181,6 +188,10 @@ def test_assembly_with_one_intervention_the_bar_moved_blocks_the_leave_and_the_s
     # every trace is the shortest: no other deadlock state is nearer the start
     again = replay(spec, d.trace, interventions=1)
     assert again.deadlock and again.state == d.state
+    monkeypatch.setattr(Engine, "_leave_waits", staticmethod(lambda rs: True))
+    kind, completed, blocked = _engine_blocked("assembly", 32)
+    assert kind == "move_away" and not completed
+    assert blocked == (("A1", "S2 leave", ("A2.1",)), ("A2", "before S1", ("A1.2",)))
 
 
 PACKING_BLOCKED = [
@@ -238,7 +249,7 @@ def _engine_blocked(task: str, episode: int):
     return kind, run.completed, eng.state.blocked
 
 
-@pytest.mark.parametrize("task,episode", [("packing", 3), ("assembly", 32)])
+@pytest.mark.parametrize("task,episode", [("packing", 3)])
 def test_the_verifier_finds_what_the_monte_carlo_ran_into(task, episode):
     """The engine, run on a Monte-Carlo draw (seed 0) that ends ``blocked``, and the verifier
     name the same waits. (If the draws change, the episode is no longer the one meant.)"""
@@ -284,9 +295,9 @@ def test_the_state_cap_is_reported_and_proves_nothing():
 
 
 def test_the_report_is_json_and_names_what_was_explored():
-    report = verify(find_task("assembly"), interventions=1)
+    report = verify(find_task("packing"), interventions=1)
     data = json.loads(json.dumps(report.to_dict()))
-    assert data["task"] == "assembly" and data["ok"] is False
+    assert data["task"] == "packing" and data["ok"] is False
     assert data["interventions"] == 1 and data["states"] == report.states
     assert data["kinds"] == ["take_over", "hand_over", "move_away", "hold", "pass_by"]
     f = data["findings"][0]

@@ -777,7 +777,7 @@ class _Verifier:
             if rs.between:
                 c = rs.i
                 if c == 0 and rob.start is not None and rob.start.fn(D, k):
-                    rs.gate = -1  # (the engine sets no gate_refs for this wait)
+                    rs.gate = -1  # (the engine's gate_refs: the start gate's start_refs)
                     return self._decide(D, k, True, "", -1 - rob.home)
                 nxt = rs.redo if rs.redo is not None else self.choose(D, k)
                 if nxt is not None and rs.redo is None and nxt < max(rs.activated, default=0):
@@ -846,7 +846,7 @@ class _Verifier:
                 self._set(rs, k, 2)
                 continue
             r3 = loc != -1 - s.home
-            t = s.terms[2]
+            t = s.terms[2] if self.leave_waits(rs) else None
             rb3 = t is not None and t.fn(D, k)
             if not r3 and not rb3:
                 rs.between = True
@@ -854,6 +854,11 @@ class _Verifier:
                 continue
             return self._decide(D, k, not r3, "", -1 - s.home if r3 else None)
         raise RuntimeError(f"{rob.name}: the abstract monitor did not settle")
+
+    @staticmethod
+    def leave_waits(rs: Any) -> bool:
+        """Engine._leave_waits (N23): r̄^{i3} holds only the leave of a finished manipulation."""
+        return rs.i in rs.completed
 
     @staticmethod
     def _grasp_loc(loc: int) -> int:
@@ -999,9 +1004,13 @@ class _Verifier:
         return f"S{rs.i} {PHASES[rs.j - 1]}", rob.subs[rs.i - 1].terms[rs.j - 1]
 
     def engine_refs(self, D: _Dyn, k: int) -> frozenset:
-        """Engine._wait_refs: the start gate's wait sets no gate_refs (empty)."""
+        """Engine._wait_refs: a gate's wait refers to what its r̄ refers to (the start gate's
+        too, since N23)."""
         rs = D.R[k]
-        if rs.between and (rs.i == 0 or rs.gate < 1):
+        if rs.between and rs.i == 0:
+            start = self.S.robots[k].start
+            return start.refs if start is not None else frozenset()
+        if rs.between and rs.gate < 1:
             return frozenset()
         t = self.wait_term(D, k)[1]
         return t.refs if t is not None else frozenset()

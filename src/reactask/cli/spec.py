@@ -62,6 +62,19 @@ def scenarios(task: Optional[str] = typer.Option(None, help="Only this task's sc
     finish(rows, json_, text)
 
 
+def _task_spec(name_or_path: str, command: str):
+    """The task spec ``verify`` or ``graph`` works on; a scenario given instead is named as
+    one, with its task."""
+    if Path(name_or_path).is_file() and _is_scenario(name_or_path):
+        from ..specs import find_scenario
+
+        sc = find_scenario(name_or_path)
+        raise UserError(f"{name_or_path} is a scenario (a scripted person for task "
+                        f"{sc.task!r}); {command} takes a task spec: reactask {command} "
+                        f"{sc.task}")
+    return find_task(name_or_path)
+
+
 def _is_scenario(name_or_path: str) -> bool:
     """A file with ``task`` and ``steps`` at the top, or a shipped scenario's name."""
     from ..specs.registry import SCENARIOS_DIR, TASKS_DIR
@@ -160,7 +173,7 @@ def verify(spec: str = typer.Argument(..., help="A shipped task name or a spec f
         raise UserError(f"--interventions must be 0 or more, got {interventions}")
     if max_states < 1:
         raise UserError(f"--max-states must be at least 1, got {max_states}")
-    s = find_task(spec)
+    s = _task_spec(spec, "verify")
     with status(f"exploring {s.name}…", json_=json_):
         report = run_verify(s, interventions=interventions, max_states=max_states)
     data = report.to_dict()
@@ -207,7 +220,7 @@ def graph(spec: str = typer.Argument(..., help="A shipped task name or a spec fi
     matrix. Without --out, the graph as text."""
     from ..analysis.structure import task_graph
 
-    s = find_task(spec)
+    s = _task_spec(spec, "graph")
     g = task_graph(s).to_dict()
     if out_file is not None:
         if out_file.suffix.lower() not in (".svg", ".png", ".pdf"):

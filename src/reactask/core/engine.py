@@ -807,6 +807,14 @@ class Engine:
                     sep, need = d, s_p
             rs.ssm_stop = sep < need + (SSM_HYSTERESIS if rs.ssm_stop else 0.0)
 
+    @staticmethod
+    def _leave_waits(rs: RobotState) -> bool:
+        """r̄^{i3} holds the leave of a manipulation that is done. A leave that gives its
+        subtask up (a cut-point with f1 = 1: an earlier subtask active again, the object taken)
+        waits on nobody: what the partners' conditions ask of it belongs to the sequence, and
+        the subtask comes again (paper-notes N23)."""
+        return rs.i in rs.completed
+
     def _contributing(self, cr: CompiledRobot, rs: RobotState, ctx: Ctx, t: float) -> bool:
         """h_e of Eq. (10) for a robot that stands still: do d_k^{i2} or the φ_l of r̄_k^{i2}
         change the way the task needs? Only the other agents can be changing them."""
@@ -1087,6 +1095,9 @@ class Engine:
                 c = rs.i
                 if c == 0 and cr.start is not None and cr.start(ctx):
                     rs.grip = False
+                    # (what the start gate waits on, for the stall's wait-for graph, as for
+                    # any gate between subtasks)
+                    rs.gate_refs = cr.start_refs
                     return Decision(cr.name, Mode.AM, 0, Phase.LEAVE, True, cr.home, False)
                 nxt = rs.redo if rs.redo is not None else self._choose(k, cr, ctx)
                 if (nxt is not None and rs.redo is None and self.options.separation
@@ -1189,7 +1200,7 @@ class Engine:
                 self._set(rs, 2, t)
                 continue
             r3 = dist(x, st.home) > tol.home
-            rb = st.rbar[2]
+            rb = st.rbar[2] if self._leave_waits(rs) else None
             rb3 = rb is not None and rb(ctx)
             if not r3 and not rb3:
                 rs.between = True
