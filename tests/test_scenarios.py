@@ -197,6 +197,19 @@ def test_a_bar_moved_while_a1_goes_for_yl_completes():
     assert (1, "manipulate") in a1[k:] and a1[-3:] == full(5)[-3:]
 
 
+def test_yr_undone_twice_is_pushed_twice_again():
+    """N23 (found by `reactask verify assembly --interventions 2`): A2's push undone twice
+    while A1 holds the bar; the stall asks A2 to push again both times (the second ask was
+    refused before: blocked, stuck for 120 s), and the task completes in its order."""
+    from pathlib import Path
+
+    sc = find_scenario(Path(__file__).parent / "scenarios" / "yr-twice.yaml")
+    r = run_episode(find_task("assembly"), sc, max_time=120)
+    assert r.success, r.failure
+    pushes = [s for s in r.segments("A2") if s.subtask == 2 and s.phase == "manipulate"]
+    assert len(pushes) >= 3  # the push, and twice again
+
+
 def test_p_c_a2_waits_in_hm_while_a1_works_for_it():
     r = run_episode(find_task("packing"), find_scenario("P-c"))
     # A2 stops short of the person's hand at c1 (N22's protective stop; before N22, h_e held it

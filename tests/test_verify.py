@@ -194,6 +194,21 @@ def test_a_given_up_leave_held_by_its_rbar_deadlocks_assembly_mutant(monkeypatch
     assert blocked == (("A1", "S2 leave", ("A2.1",)), ("A2", "before S1", ("A1.2",)))
 
 
+def test_assembly_with_two_interventions_has_no_deadlock_since_an_undone_redo_is_asked_again():
+    """N23: a person undoes A2's push of YR while A1 holds the bar, and again after A2 has
+    redone it for A1. The redo is asked again (its object is off its target again); asked once
+    per wait, as before, the second undo left A1 holding the bar for ever."""
+    spec = find_task("assembly")
+    assert not _deadlocks(verify(spec, interventions=2))
+
+
+def test_a_redo_asked_once_per_wait_deadlocks_a_second_undo_mutant(monkeypatch):
+    monkeypatch.setattr(V._Verifier, "undone", lambda self, D, x, n: False)
+    dead = _deadlocks(verify(find_task("assembly"), interventions=2))
+    assert [_waits(d) for d in dead] == [{"A1 S3 manipulate", "A2 S3 approach"}]
+    assert sum(e.startswith("H moves YR away") for e in dead[0].trace) == 2
+
+
 PACKING_BLOCKED = [
     {"A1 S1 manipulate", "A2 S4 manipulate"},  # c1 moved (Monte-Carlo seed 0: 62, 69, 81)
     {"A1 S2 manipulate", "A2 S4 manipulate"},  # c2 moved (episode 3)

@@ -1015,6 +1015,11 @@ class _Verifier:
         t = self.wait_term(D, k)[1]
         return t.refs if t is not None else frozenset()
 
+    def undone(self, D: _Dyn, x: int, n: int) -> bool:
+        """Engine._undone (N23): a redo asked for already is asked again once its object is
+        off its target again."""
+        return not self.at_target(D, self.S.robots[x].subs[n - 1])
+
     def unblock(self, D: _Dyn) -> list[tuple[int, int, int]]:
         """Engine._unblock: (waiting robot, robot that redoes, subtask) for every redo."""
         out = []
@@ -1023,7 +1028,9 @@ class _Verifier:
                 continue
             wait = (k, rk.activated.get(rk.i), rk.between, rk.j)
             for x, n in sorted(self.engine_refs(D, k), key=lambda r: (-r[1], r[0])):
-                if x == k or (wait, x, n) in D.redone:
+                if x == k:
+                    continue
+                if (wait, x, n) in D.redone and not self.undone(D, x, n):
                     continue
                 rx = D.R[x]
                 free = rx.done or rx.between or (rx.j == 1 and rx.waiting)

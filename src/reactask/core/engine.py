@@ -416,7 +416,7 @@ class Engine:
         decisions = tuple(self._robot(k, ctx, t, moving, why, present, bad, switches)
                           for k in range(m.n_robots))
         if m.n_robots > 1:
-            self._stall(decisions, t, present or moving or bool(bad))
+            self._stall(decisions, t, present or moving or bool(bad), ctx)
             if s.blocked is not None:
                 decisions = tuple(d._replace(reason="blocked") if d.waiting and not d.reason
                                   and d.mode is Mode.AM else d for d in decisions)
@@ -460,7 +460,7 @@ class Engine:
             raise ObservationError(f"time must increase: {t} after {self.state.time}")
         return t
 
-    def _stall(self, decisions: tuple[Decision, ...], t: float, busy: bool) -> None:
+    def _stall(self, decisions: tuple[Decision, ...], t: float, busy: bool, ctx: Ctx) -> None:
         """N16, N22: robots that all wait on each other's r̄ wait forever. When nobody is in
         the cell and every robot has stood in an r̄ wait (or is done) for
         ``trigger.stall_release`` seconds, the waits are read as a wait-for graph: a wait
@@ -491,10 +491,17 @@ class Engine:
                     s.stalled_since = t
                 elif t - s.stalled_since >= self._trig.stall_release:
                     s.stalled_since = None
-                    self._unblock(decisions, waits)
+                    self._unblock(decisions, waits, ctx)
                 return
         s.stalled_since = None
         s.blocked = None
+
+    def _undone(self, x: int, n: int, ctx: Ctx) -> bool:
+        """A redo already asked for is asked again only when its object has been moved off
+        its target since (a person undid it again; N23): never to repeat a redo that changed
+        nothing."""
+        st = self.model.robots[x].subtasks[n - 1]
+        return math.dist(ctx.P[st.obj], st.target_now(ctx)) > self._tol.target
 
     def _wait_refs(self, k: int) -> frozenset:
         """The subtasks (robot index, i) robot ``k``'s current r̄ wait refers to."""
@@ -504,7 +511,7 @@ class Engine:
             return rs.gate_refs
         return cr.subtasks[rs.i - 1].rbar_refs[rs.j - 1]
 
-    def _unblock(self, decisions: tuple[Decision, ...], waits: list[int]) -> None:
+    def _unblock(self, decisions: tuple[Decision, ...], waits: list[int], ctx: Ctx) -> None:
         s = self.state
         names = self.model.robot_names
         redo = False
@@ -517,7 +524,9 @@ class Engine:
             # read the partner's next step ("far from the last one and touching the next"),
             # and each redo's own wait then asks for the one after (N22).
             for x, n in sorted(self._wait_refs(k), key=lambda r: -r[1]):
-                if x == k or (wait, x, n) in s.redone:
+                if x == k:
+                    continue
+                if (wait, x, n) in s.redone and not self._undone(x, n, ctx):
                     continue
                 rx = s.robots[x]
                 # (an approach that grips its object, waiting to carry it with a partner, is
