@@ -117,6 +117,15 @@ def test_graph_draws_a_shipped_task(tmp_path):
     assert cli("graph", "stacking", "--out", str(tmp_path / "g.txt")).returncode == 2
 
 
+def test_the_report_lists_what_verify_finds(tmp_path):
+    out = tmp_path / "rep"
+    p = cli("report", "--out", str(out), "--cases", "P-a", "--episodes", "0")
+    assert p.returncode == 0, p.stderr
+    page = (out / "index.html").read_text()
+    assert "graph-packing.svg" in page
+    assert "2 findings" in page and "waits on: A2 S4 manipulate: until at_home(A1.4)" in page
+
+
 def test_report_on_a_users_cell(tmp_path):
     """A user's task file and scenario file, side by side: the report runs them (no paper
     tables: those are the paper's cases), and a scenario for another task is refused."""
@@ -138,6 +147,8 @@ def test_report_on_a_users_cell(tmp_path):
     assert "tables" in d["missing"] and "graphs" not in d["missing"]
     page = (out / "index.html").read_text()
     assert "Task structure" in page and "mycell" in page
+    # what reactask verify finds on the cell, under its graph
+    assert "abstract states" in page and "no deadlock, zone overlap" in page
     other = cli("report", "--out", str(out), "--task", str(cell), "--cases", "A-a",
                 "--episodes", "0")
     assert other.returncode == 1 and "written for task" in other.stderr

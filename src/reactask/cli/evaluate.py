@@ -225,6 +225,10 @@ def report(
             g = optional("graphs", "analysis.structure", "task_graph", spec)
             if g is not None:
                 graphs[name] = g.to_dict()
+                # what `reactask verify` finds, one intervention (under a second a task)
+                v = optional("verify", "analysis.verify", "verify", spec, interventions=1)
+                if v is not None:
+                    graphs[name]["verify"] = v.to_dict()
             update(advance=1)
         case_list = []
         for sc, spec in zip(scs, case_specs):

@@ -192,7 +192,31 @@ def _structure_section(graphs: Mapping[str, Mapping[str, Any]], figs: _Figures) 
         figs.written.append(path)
         parts.append(f"<h3>{_e(name)}</h3>")
         parts.append(f'<img src="{_e(path.name)}" alt="{_e(f"structure of {name}")}">')
+        parts.append(_verify_html(g.get("verify")))
     return "\n".join(parts)
+
+
+def _verify_html(v: Mapping[str, Any] | None) -> str:
+    """``reactask verify``'s findings under a task's graph."""
+    if v is None:
+        return ""
+    n = v.get("interventions", 1)
+    head = (f"<p><code>reactask verify</code> ({_e(v.get('states'))} abstract states, up to "
+            f"{_e(n)} intervention{'s' if n != 1 else ''} of a person): ")
+    findings = list(v.get("findings") or [])
+    if v.get("truncated"):
+        head += "the search stopped at its state limit; "
+    if not findings:
+        return head + "no deadlock, zone overlap or phase that never runs.</p>"
+    items = []
+    for f in findings:
+        waits = "".join(f"<li>waits on: {_e(c)}</li>" for c in f.get("conditions") or [])
+        trace = "".join(f"<li>{_e(e)}</li>" for e in f.get("trace") or [])
+        items.append(f"<li><b>{_e(f.get('kind'))}</b>: {_e(f.get('message'))}<ul>{waits}</ul>"
+                     f"<details><summary>the shortest trace ({len(f.get('trace') or [])} "
+                     f"events)</summary><ol>{trace}</ol></details></li>")
+    return (head + f"{len(findings)} finding{'s' if len(findings) != 1 else ''}.</p><ul>"
+            + "".join(items) + "</ul>")
 
 
 def _tables_section(tables: Mapping[str, Any] | None, why: str | None) -> str:
