@@ -187,3 +187,48 @@ def test_the_specs_arm_reach_is_within_the_mujoco_arms():
 
     assert SHOULDER_HEIGHT == A.D1
     assert ARM_REACH < abs(A.A2) + abs(A.A3) + A.D5 + A.D6
+
+
+def _drift_after_done(spec, extra: float = 2.0) -> dict[str, float]:
+    """Run ``spec`` alone in MuJoCo until every arm is done, then ``extra`` seconds more; for
+    each arm, how far its TCP strays from where it was when it was first done."""
+    from reactask.core import Engine
+
+    world = MujocoWorld(spec, None, dt=0.01, seed=0)
+    engine = Engine(spec)
+    first: dict[str, tuple] = {}
+    worst: dict[str, float] = {}
+    end = None
+    for _ in range(int(120 / world.dt)):
+        obs = world.observe()
+        tick = engine.step(obs)
+        for k, d in enumerate(tick.decisions):
+            if d.reason == "done":
+                x = tuple(obs.positions[k])
+                first.setdefault(d.agent, x)
+                worst[d.agent] = max(worst.get(d.agent, 0.0), math.dist(x, first[d.agent]))
+        if end is None and len(first) == len(spec.robots):
+            end = obs.time + extra
+        if end is not None and obs.time >= end:
+            break
+        world.step(tick.decisions)
+    assert end is not None, "the task did not finish"
+    return worst
+
+
+@pytest.mark.parametrize("task", ["stacking", "assembly", "packing", pytest.param(
+    "three-arm", marks=pytest.mark.xfail(strict=True, reason="tests/tasks/three-arm.yaml does "
+                                         "not finish in MuJoCo (A1 never places O1: issue 14)"))])
+def test_an_arm_that_is_done_holds_still(task):
+    """Issue 14: an arm done at home stays there (<= 1 cm after its last leave). It swung 3-8 cm
+    for half a second when its wrist turned back to yaw 0 with no subtask, which flipped a
+    partner's "at home"."""
+    from pathlib import Path
+
+    from reactask.specs import load_task
+
+    spec = (load_task(Path(__file__).parent / "tasks" / "three-arm.yaml") if task == "three-arm"
+            else find_task(task))
+    worst = _drift_after_done(spec)
+    assert set(worst) == {r.name for r in spec.robots}
+    assert all(v <= 0.01 for v in worst.values()), worst

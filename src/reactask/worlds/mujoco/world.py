@@ -173,6 +173,8 @@ class MujocoWorld(PeopleWorld):
         self._last: dict[str, tuple | None] = {r: None for r in self.scene.robots}
         self._settle: dict[str, dict | None] = {r: None for r in self.scene.robots}
         self._q_prev: dict[str, np.ndarray | None] = {r: None for r in self.scene.robots}
+        # the gripper yaw last commanded: an arm between subtasks or done keeps it (issue 14)
+        self._yaw: dict[str, float] = {r: 0.0 for r in self.scene.robots}
         self.added: set[str] = set()
         self._closed = {r: False for r in self.scene.robots}
         self._grasping = {r: False for r in self.scene.robots}  # closed around a grasp
@@ -446,7 +448,12 @@ class MujocoWorld(PeopleWorld):
             closed = (settle["stage"] == "close" or contact_pattern
                       or (settle["stage"] == "move" and settle["closed"]))
         else:
-            yaw = _grasp_yaw(self._objspec[st.object], st.pattern) if st is not None else 0.0
+            # An arm with no subtask (done, or at a gate) keeps the wrist as it was: turning it
+            # back to yaw 0 at home swung the TCP 3-8 cm for half a second (differential IK
+            # turning the wrist under a position target; seen in every task), which flipped a
+            # partner's "at home" condition.
+            yaw = (_grasp_yaw(self._objspec[st.object], st.pattern) if st is not None
+                   else self._yaw[name])
             if d.target is None or d.mode is Mode.HM:
                 ref = prof.stop()
                 self._last[name] = None
@@ -472,6 +479,7 @@ class MujocoWorld(PeopleWorld):
                 self._last[name] = (d.subtask, d.phase, aim, speed, yaw,
                                     d.grip and not contact_pattern)
             closed = d.grip or contact_pattern
+        self._yaw[name] = yaw
         q_cmd = ik.solve(self.data, ref, dt=self.dt, yaw=yaw)
         prev = self._q_prev[name]
         self._q_prev[name] = q_cmd
