@@ -210,6 +210,21 @@ def test_yr_undone_twice_is_pushed_twice_again():
     assert len(pushes) >= 3  # the push, and twice again
 
 
+def test_a_redo_asked_once_per_wait_leaves_the_second_undo_blocked_mutant(monkeypatch):
+    """Engine._undone removed (a redo asked once per wait, as before): the same scenario ends
+    blocked, A1 holding the bar for A2's push."""
+    from pathlib import Path
+
+    from reactask.core import Engine
+
+    monkeypatch.setattr(Engine, "_undone", lambda self, x, n, ctx: False)
+    sc = find_scenario(Path(__file__).parent / "scenarios" / "yr-twice.yaml")
+    eng = Engine(find_task("assembly"))
+    r = run_episode(find_task("assembly"), sc, engine=eng, max_time=60)
+    assert not r.completed
+    assert eng.state.blocked is not None and "A1" in {b[0] for b in eng.state.blocked}
+
+
 def test_p_c_a2_waits_in_hm_while_a1_works_for_it():
     r = run_episode(find_task("packing"), find_scenario("P-c"))
     # A2 stops short of the person's hand at c1 (N22's protective stop; before N22, h_e held it

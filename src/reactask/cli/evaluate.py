@@ -160,6 +160,7 @@ def report(
         scenario_task,
         task_names,
     )
+    from ..specs.registry import is_shipped
     from ..specs.scenario import check_scenario
     from ..viz.report import render_report
 
@@ -173,7 +174,7 @@ def report(
     if cases is None:  # every shipped case of the tasks reported on, in the paper's order
         if user_task is None:
             names = [n for t in shipped for n in scenario_names(t)]
-        elif user_task.name in shipped and _is_shipped_spec(user_task):
+        elif user_task.name in shipped and is_shipped(user_task.source):
             names = scenario_names(user_task.name)
     if cases is not None and not names:
         raise UserError("--cases names no case; shipped cases are "
@@ -197,8 +198,8 @@ def report(
     elif not specs:
         specs = {n: find_task(n) for n in shipped}
     # the paper's tables and ablations are its shipped cases on its shipped tasks
-    paper = all(sc.source is None or _is_shipped_file(sc.source) for sc in scs) and all(
-        n in shipped and _is_shipped_spec(s) for n, s in specs.items())
+    paper = (all(is_shipped(sc.source) for sc in scs)
+             and all(n in shipped and is_shipped(s.source) for n, s in specs.items()))
     mc_task = {n: (task if user_task is not None else n) for n in specs}
     missing: dict[str, str] = {}
 
@@ -278,15 +279,3 @@ def report(
 
     finish({"index": str(index), "figures": [str(f) for f in figures], "missing": missing},
            json_, text)
-
-
-def _is_shipped_file(source: str) -> bool:
-    from ..specs.registry import SCENARIOS_DIR
-
-    return Path(source).resolve().parent == SCENARIOS_DIR.resolve()
-
-
-def _is_shipped_spec(spec: Any) -> bool:
-    from ..specs.registry import TASKS_DIR
-
-    return spec.source is None or Path(spec.source).resolve().parent == TASKS_DIR.resolve()

@@ -79,7 +79,6 @@ def run(
     from ..eval.runner import run_episode
     from ..specs import find_scenario, same_task
 
-    world = World(world)
     try:
         check_method(method)
     except MethodError as e:

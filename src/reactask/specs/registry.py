@@ -87,3 +87,12 @@ def find_scenario(name_or_path: str | Path):
         raise SpecError("", f"no shipped scenario named {s!r}; shipped scenarios are "
                             f"{', '.join(scenario_names())} (or give a path to a .yaml file)")
     return load_scenario(p)
+
+
+def is_shipped(source: str | Path | None) -> bool:
+    """A spec or scenario loaded from the shipped files (``source`` None: built in code from
+    shipped data), not a user's copy elsewhere."""
+    if source is None:
+        return True
+    folder = Path(source).resolve().parent
+    return folder in (TASKS_DIR.resolve(), SCENARIOS_DIR.resolve())
