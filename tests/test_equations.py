@@ -169,6 +169,20 @@ def test_contribution_trigger_polarity():
     assert contribution_trigger([(-0.005, True)], 0.01) == 0  # below ε: no change
 
 
+def test_h_e_watches_what_a_person_can_change_not_a_robots_way_home():
+    """Eq. (10)'s φ_l of r̄^{i2}, as the engine watches them (paper-notes N25): packing's A2
+    holds its last fix "until at_home(A1.4)" — only A1 moves A1 home, so h_e watches nothing
+    of it (d^{42} alone); every other r̄^{i2} of the task reads a contact, a nearness or an
+    object, and keeps its literals."""
+    from reactask.core.model import TaskModel
+    from reactask.specs import find_task
+
+    m = TaskModel(find_task("packing"))
+    a1, a2 = m.robots
+    assert [len(s.rbar2_literals) > 0 for s in a1.subtasks] == [True] * 4
+    assert [len(s.rbar2_literals) > 0 for s in a2.subtasks] == [True, True, True, False]
+
+
 def test_rate_estimator_slope_of_a_ramp_is_exact_at_any_sampling():
     est = RateEstimator(0.0, 0.0, 0.04, 0.2)
     t, rate = 0.0, 0.0

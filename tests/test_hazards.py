@@ -437,6 +437,99 @@ def test_tug_none_in_the_automatic_run_and_when_the_person_moves_a_free_block():
     assert _run("stacking", "hz-putdown.yaml").metrics["tugs"] == 0
 
 
+# -- tugs and hand-overs on hand-made ticks (what a physics arm does) --------------------------
+
+STACKING = find_task("stacking")
+_A1 = STACKING.robots[0]
+_TCP = (0.0, 0.15, 0.15)
+
+
+def _hand_ticks(steps, inside=False, phase=Phase.MANIPULATE) -> HazardMonitor:
+    """``steps``: (A1's TCP, what A1 holds, H's palm, what H holds) per 10 ms tick; A1 in S2
+    (O2), in ``phase``."""
+    mon = HazardMonitor(STACKING, 0.01)
+    start = tuple(STACKING.humans[0].start)
+    table = TableTop.of(STACKING.workspace)
+    d = Decision("A1", Mode.AM, 2, phase, True, _TCP, True)
+    t, last = 0.0, None
+    for tcp, r_holds, hand, h_holds in steps:
+        speed = 0.0 if last is None else math.dist(tcp, last) / 0.01
+        last = tcp
+        rt = (RobotTruth("A1", partial(arm_body, _A1.base, tcp), tuple(tcp), speed,
+                         r_holds is not None, r_holds),)
+        pt = (PersonTruth("H", inside, partial(person_body, tuple(hand), start, table),
+                          tuple(hand), 0.0, h_holds),)
+        mon.add(Truth(t, rt, pt, {"O2": (tcp[0], tcp[1], tcp[2] - 0.01)}), (d,))
+        t = round(t + 0.01, 9)
+    mon.finish(t)
+    return mon
+
+
+def _off(p, dy=0.0, dz=0.0):
+    return (p[0], p[1] + dy, p[2] + dz)
+
+
+_HAND = _off(_TCP, 0.05)
+
+
+def test_tug_not_a_single_ticks_servo_jolt():
+    # MuJoCo: the TCP jumps 0.09 mm for one tick (9 mm/s) as the pads close on a block a still
+    # hand holds, and comes back: not a robot moving the object
+    steps = [(_TCP, "O2", _HAND, "O2")] * 5 + [(_off(_TCP, 0.00009), "O2", _HAND, "O2")] + \
+        [(_TCP, "O2", _HAND, "O2")] * 20
+    assert _hand_ticks(steps).metrics()["tugs"] == 0
+
+
+def test_tug_a_robot_that_drives_what_a_still_hand_holds():
+    # 1.9 cm/s: 0.19 mm a tick; TUG_MOVE (1 mm) within the window is passed on the 6th tick
+    steps = [(_off(_TCP, 0.0, 0.00019 * n), "O2", _HAND, "O2") for n in range(30)]
+    mon = _hand_ticks(steps)
+    assert mon.metrics()["tugs"] == 1
+    (ev,) = [e for e in mon.hazards_json() if e["kind"] == "tug"]
+    assert ev["time"] == pytest.approx(0.06) and "moved O2" in ev["reason"]
+
+
+def test_tug_a_slow_creep_is_caught_at_the_stretch():
+    # 5 mm/s (below TUG_MOVE over the window): a tug once the TCP has gone TUG_STRETCH (1 cm)
+    steps = [(_off(_TCP, 0.0, 0.00005 * n), "O2", _HAND, "O2") for n in range(260)]
+    (ev,) = [e for e in _hand_ticks(steps).hazards_json() if e["kind"] == "tug"]
+    assert 1.99 <= ev["time"] <= 2.02
+
+
+def test_tug_a_hand_that_drags_the_gripper_a_centimetre():
+    # hand and TCP go together (the pads hold, the arm gives way): not the robot moving it, but
+    # past TUG_STRETCH a tug (the gripper held on while it was dragged)
+    drag = [(_off(_TCP, 0.0005 * n), "O2", _off(_HAND, 0.0005 * n), "O2") for n in range(30)]
+    assert _hand_ticks(drag[:19]).metrics()["tugs"] == 0  # 9 mm
+    (ev,) = [e for e in _hand_ticks(drag).hazards_json() if e["kind"] == "tug"]
+    assert "dragged" in ev["reason"]
+
+
+def test_tug_a_hand_that_pulls_the_object_out_of_still_pads():
+    pull = [(_TCP, "O2", _off(_HAND, 0.0005 * n), "O2") for n in range(30)]
+    assert _hand_ticks(pull[:19]).metrics()["tugs"] == 0  # 9 mm apart
+    (ev,) = [e for e in _hand_ticks(pull).hazards_json() if e["kind"] == "tug"]
+    assert "pulled" in ev["reason"]
+
+
+def test_a_contact_as_the_gripper_opens_on_what_the_hand_took_is_the_hand_over():
+    # the hand holds O2 with the gripper (no contact: 7 cm), the gripper lets go (a yield: the
+    # robot's decision is now its leave), and its fingers touch the hand (6 cm) the tick after:
+    # the object changed hands
+    far, near = _off(_TCP, 0.07), _off(_TCP, 0.06)
+    steps = [(_TCP, "O2", far, "O2")] * 5 + [(_TCP, None, far, "O2")] + \
+        [(_TCP, None, near, "O2")] * 3 + [(_TCP, None, far, "O2")] * 3
+    mon = _hand_ticks(steps, inside=True, phase=Phase.LEAVE)
+    assert mon.metrics()["human_robot_contacts"] == 1
+    assert mon.metrics()["unsafe_contacts"] == 0
+    # ... but not a touch long after the gripper let go (MERGE_GAP), nor of a hand that holds
+    # nothing the gripper had
+    late = steps[:6] + [(_TCP, None, far, "O2")] * 30 + steps[6:]
+    assert _hand_ticks(late, inside=True, phase=Phase.LEAVE).metrics()["unsafe_contacts"] == 1
+    other = [(a, b, c, "O1" if d else None) for a, b, c, d in steps]
+    assert _hand_ticks(other, inside=True, phase=Phase.LEAVE).metrics()["unsafe_contacts"] == 1
+
+
 # -- order violations (a HazardMonitor fed hand-made ticks) -------------------------------------
 
 ASSEMBLY = find_task("assembly")

@@ -34,7 +34,7 @@ MUTANTS = {
                                                       lambda self, obj, truth: None),
                                 ("stacking", "scenarios/hz-midair.yaml"), "midair_releases"),
     "no tug rule": (lambda mp: (mp.setattr(H, "TUG_STRETCH", math.inf),
-                                mp.setattr(H, "MOVING", math.inf)),
+                                mp.setattr(H, "TUG_MOVE", math.inf)),
                     ("stacking", "scenarios/hz-tug.yaml", "no_trigger"), "tugs"),
     "no order gates": (lambda mp: mp.setattr(HazardMonitor, "_gate",
                                              staticmethod(lambda *a: None)),

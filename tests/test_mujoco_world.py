@@ -232,3 +232,24 @@ def test_an_arm_that_is_done_holds_still(task):
     worst = _drift_after_done(spec)
     assert set(worst) == {r.name for r in spec.robots}
     assert all(v <= 0.01 for v in worst.values()), worst
+
+
+# Monte-Carlo draws (seed 0) that failed in physics on 2026-12-19 before that day's changes, each
+# with what went wrong then: stacking 8, a hand-over whose pads jolted the arm as they closed on
+# the held-out block (a "tug" by the one-tick measure, N21 amended); assembly 16, a take-over
+# from pads that hold firm (the arm was dragged, and the person let go just as it yielded: YR
+# fell 5 cm); assembly 10, a person who put YR on the bar from the side (bar and block shoved
+# 12 cm), and once put down from above, the start gate of N24 (blocked); assembly 17, pads that
+# had centred YR by 5 mm, read as a pull the tick a hand came near (the gripper opened against
+# the hand: an unsafe contact). Each now succeeds strictly.
+MC_DRAWS = [("stacking", 8), ("assembly", 16), ("assembly", 10), ("assembly", 17)]
+
+
+@pytest.mark.parametrize("task,episode", MC_DRAWS)
+def test_monte_carlo_draws_that_failed_in_physics_now_succeed(task, episode):
+    from reactask.eval.montecarlo import run_one
+
+    out = run_one(task, episode, 0, world="mujoco", methods=("method",))
+    m = out["methods"]["method"]
+    assert m["success"], (out["kind"], m["failure"],
+                          [h for h in m["hazards"] if h.get("unsafe") and h["kind"] != "ssm"])

@@ -618,3 +618,85 @@ def test_no_protective_stop_or_its_end_is_above_the_hand_over_speed(contact_spee
     floor = HANDOVER_SHARE * contact_speed
     assert eng._resume <= floor and eng._stop_below <= 0.5 * floor + 1e-12
     assert eng._resume <= 0.10 and eng._stop_below <= 0.02
+
+
+# -- 7. a pull the pads do not let slip: the arm is dragged (Engine._dragged) -------------------
+
+def _grip_spec():
+    from reactask.core import ObjectSpec, RobotSpec, SubtaskSpec, TaskSpec
+
+    return TaskSpec(name="grip", robots=(
+        RobotSpec("A1", home=(0.0, -0.1, 0.3), base=(0.0, -0.3, 0.0), subtasks=(
+            SubtaskSpec("B", target=(0.2, 0.2, 0.02)),)),
+    ), objects=(ObjectSpec("B", (-0.2, 0.2, 0.02)),))
+
+
+def _hand_on_held_block(drift: float = 0.0, drag: float = 0.001, ticks: int = 12):
+    """A1 grasps B and lifts it; B sits ``drift`` (m, along x) further out in the pads than
+    where they closed (pads centring it) while no hand is near; a still hand takes hold of B
+    beside it; after 0.2 s hand, B and the TCP move together ``drag`` m a tick (the arm gives
+    way). Returns the decisions of the drag ticks and the engine."""
+    spec = _grip_spec()
+    eng = Engine(spec)
+    t = [0.0]
+
+    def step(tcp, b, hand=None):
+        t[0] += 0.01
+        pos = {"A1": tcp, "B": b}
+        if hand is not None:
+            pos["H"] = hand
+        return eng.step(eng.observation(t[0], pos, humans=None if hand else {"H": "absent"}))
+
+    home, b0 = (0.0, -0.1, 0.3), (-0.2, 0.2, 0.02)
+    for _ in range(60):
+        step(home, b0)
+    for _ in range(30):  # at the grasp point: manipulate, the gripper closes
+        tick = step(b0, b0)
+    assert tick.decisions[0].grip and eng.state.robots[0].holding is not None
+    up = (b0[0], b0[1], 0.1)
+    for n in range(1, 21):  # lifted, B settling ``drift`` off in the pads
+        step(up, (up[0] + drift * n / 20, up[1], up[2]))
+    b = (up[0] + drift, up[1], up[2])
+    hand = (b[0], b[1] + 0.05, b[2])  # the palm beside B, within tolerances.contact
+    for _ in range(20):
+        tick = step(up, b, hand)
+    before = tick.decisions[0]
+    out = []
+    for n in range(1, ticks + 1):
+        d = (drag * n, 0.0, 0.0)
+        out.append(step(*(tuple(p[i] + d[i] for i in range(3)) for p in (up, b, hand))
+                        ).decisions[0])
+    return before, out, eng
+
+
+def test_a_hand_that_drags_the_arm_by_a_held_block_makes_it_let_go():
+    """The pads hold, so the block does not slip: the TCP itself has been moved YIELD_SLIP
+    (4 mm) from where it stood still, and the gripper yields (opens, reason "yield" or the
+    person's HM), once the hand holds the block."""
+    before, out, eng = _hand_on_held_block()
+    assert before.grip  # (in HM: the hand has only just come)
+    opened = [n for n, d in enumerate(out, 1) if not d.grip]
+    assert opened and 4 <= opened[0] <= 6  # 4-6 mm of drag
+    assert eng.state.robots[0].yielded is not None
+
+
+def test_a_dragged_arm_is_not_seen_without_the_rule_mutant(monkeypatch):
+    monkeypatch.setattr(Engine, "_dragged", staticmethod(lambda rs, x, t: False))
+    _, out, _ = _hand_on_held_block()
+    assert all(d.grip for d in out)  # dragged 12 mm, still gripping: a tug
+
+
+def test_a_block_the_pads_centred_before_a_hand_came_is_not_a_pull():
+    """B sits 5 mm off where the pads closed (more than YIELD_SLIP) before any hand came: the
+    slip is measured from how it sat when the hand came, so a still hand on it is no pull."""
+    before, out, _ = _hand_on_held_block(drift=0.005, drag=0.0)
+    assert before.grip and all(d.grip for d in out)
+
+
+def test_a_centred_block_reads_as_a_pull_without_the_re_anchoring_mutant(monkeypatch):
+    def forget_only(rs, ctx, x):
+        rs.rest_at = rs.rest_track = None
+
+    monkeypatch.setattr(Engine, "_unhanded", staticmethod(forget_only))
+    before, out, _ = _hand_on_held_block(drift=0.005, drag=0.0)
+    assert not before.grip or not all(d.grip for d in out)

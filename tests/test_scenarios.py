@@ -225,6 +225,37 @@ def test_a_redo_asked_once_per_wait_leaves_the_second_undo_blocked_mutant(monkey
     assert eng.state.blocked is not None and "A1" in {b[0] for b in eng.state.blocked}
 
 
+def test_a_start_gate_that_opened_once_stays_open():
+    """N24 (MuJoCo Monte-Carlo draw 10 of assembly): a person puts YR on the bar while A2
+    still waits at its start gate; the gate opens for the tick A1 passes its home, A2 chooses
+    S2 (S1 is done) and waits at S1's leave gate for A1's hold — and the task completes."""
+    from pathlib import Path
+
+    sc = find_scenario(Path(__file__).parent / "scenarios" / "yr-before-start.yaml")
+    r = run_episode(find_task("assembly"), sc, max_time=90)
+    assert r.success, r.failure
+    a2 = compress(r, "A2")
+    assert (1, "manipulate") not in a2 and (2, "manipulate") in a2
+
+
+def test_a_start_gate_that_closes_again_blocks_the_robot_mutant():
+    """The latch removed (RobotState.gate_passed cleared after every tick, as before N24): the
+    same scenario ends blocked, A2 at its start gate."""
+    from pathlib import Path
+
+    from reactask.core import Engine
+
+    def forget(obs, tick, engine):
+        for rs in engine.state.robots:
+            rs.gate_passed = False
+
+    sc = find_scenario(Path(__file__).parent / "scenarios" / "yr-before-start.yaml")
+    eng = Engine(find_task("assembly"))
+    r = run_episode(find_task("assembly"), sc, engine=eng, max_time=60, on_step=forget)
+    assert not r.completed
+    assert eng.state.blocked is not None and "A2" in {b[0] for b in eng.state.blocked}
+
+
 def test_p_c_a2_waits_in_hm_while_a1_works_for_it():
     r = run_episode(find_task("packing"), find_scenario("P-c"))
     # A2 stops short of the person's hand at c1 (N22's protective stop; before N22, h_e held it

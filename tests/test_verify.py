@@ -36,6 +36,18 @@ def _waits(finding) -> set[str]:
     return {c.split(":")[0] for c in finding.conditions}
 
 
+# N26: a person moves YR where A2's push cannot bring it back while A1 holds the bar for that
+# push. A2 places YR again first, and that placement's gate, the start condition ("A1's block
+# on the bar and A1 home"), never opens while A1 holds the bar: a cycle of the spec's own
+# conditions, which the engine names (`blocked`; the Monte-Carlo's assembly episodes 4 and 75,
+# seed 0). Before N26 the engine asked the push again, which chattered at the block.
+PUSH_BEYOND = {"A1 S3 manipulate", "A2 before S4 (the gate of S1)"}
+
+
+def _other_deadlocks(report):
+    return [d for d in _deadlocks(report) if _waits(d) != PUSH_BEYOND]
+
+
 # -- hand-made specs ---------------------------------------------------------------------------
 
 
@@ -166,8 +178,9 @@ def test_assembly_with_one_intervention_has_no_deadlock_since_a_given_up_leave_w
     the bar's subtask re-opened) gives S2 up with a leave. Held by its r̄ ("until A2 has
     finished S1") while A2's start gate waits for A1's YL, that leave was the deadlock this
     verifier found first (Monte-Carlo seed 0, episodes 32 and 35). A leave that gives its
-    subtask up waits on nobody: none is left at one intervention."""
-    assert not _deadlocks(verify(find_task("assembly"), interventions=1))
+    subtask up waits on nobody: none is left at one intervention but N26's."""
+    dead = _deadlocks(verify(find_task("assembly"), interventions=1))
+    assert [_waits(d) for d in dead] == [PUSH_BEYOND]
 
 
 def test_a_given_up_leave_held_by_its_rbar_deadlocks_assembly_mutant(monkeypatch):
@@ -175,7 +188,7 @@ def test_a_given_up_leave_held_by_its_rbar_deadlocks_assembly_mutant(monkeypatch
     deadlock again, with its shortest trace, and the engine blocks on the same waits."""
     monkeypatch.setattr(V._Verifier, "leave_waits", staticmethod(lambda rs: True))
     spec = find_task("assembly")
-    dead = _deadlocks(verify(spec, interventions=1))
+    dead = _other_deadlocks(verify(spec, interventions=1))
     assert len(dead) == 1
     d = dead[0]
     assert d.robots == ("A1", "A2")
@@ -199,12 +212,16 @@ def test_assembly_with_two_interventions_has_no_deadlock_since_an_undone_redo_is
     redone it for A1. The redo is asked again (its object is off its target again); asked once
     per wait, as before, the second undo left A1 holding the bar for ever."""
     spec = find_task("assembly")
-    assert not _deadlocks(verify(spec, interventions=2))
+    assert not _other_deadlocks(verify(spec, interventions=2))
 
 
 def test_a_redo_asked_once_per_wait_deadlocks_a_second_undo_mutant(monkeypatch):
+    # (with N26 a push whose block a person moved away is redone from its placement, which the
+    # start gate holds; the verifier's person moves a block "away", always beyond the push, so
+    # the second undo is reached only with N26's redo_from taken out too)
+    monkeypatch.setattr(V._Verifier, "redo_from", lambda self, D, x, n: n)
     monkeypatch.setattr(V._Verifier, "undone", lambda self, D, x, n: False)
-    dead = _deadlocks(verify(find_task("assembly"), interventions=2))
+    dead = _other_deadlocks(verify(find_task("assembly"), interventions=2))
     assert [_waits(d) for d in dead] == [{"A1 S3 manipulate", "A2 S3 approach"}]
     assert sum(e.startswith("H moves YR away") for e in dead[0].trace) == 2
 
@@ -215,10 +232,28 @@ PACKING_BLOCKED = [
 ]
 
 
-def test_packing_with_one_intervention_finds_the_blocked_redos_of_the_monte_carlo():
-    """A part is moved out of the box while A2 holds c3 until A1 is home: with the person still
-    in the cell, h_e stops A2 (A1's way home changes A2's r̄^{42}), A2 misses A1 passing home,
-    and A1, redoing the moved part, waits for a fix of A2, which holds c3 for ever."""
+def _he_watches_homes(monkeypatch):
+    """N25 removed, in the verifier and the engine: h_e reads a robot's way home as well."""
+    from reactask.core import model as M
+
+    monkeypatch.setattr(V, "_watched", lambda e: True)
+    real = M._literals
+    monkeypatch.setattr(M, "_literals", lambda t, negated, out, skip=frozenset():
+                        real(t, negated, out))
+
+
+def test_packing_with_one_intervention_has_no_deadlock_since_h_e_ignores_a_way_home():
+    """N25: h_e no longer reads A1's way home as the person contributing to A2's "hold c3
+    until A1 is home", so A2 sees A1 pass its home; the two blocked redos are gone."""
+    assert not _deadlocks(verify(find_task("packing"), interventions=1))
+
+
+def test_h_e_reading_a_way_home_blocks_the_moved_parts_redo_mutant(monkeypatch):
+    """The rule removed: a part is moved out of the box while A2 holds c3 until A1 is home;
+    with the person still in the cell, h_e stops A2 (A1's way home changes A2's r̄^{42}), A2
+    misses A1 passing home, and A1, redoing the moved part, waits for a fix of A2, which holds
+    c3 for ever (the Monte-Carlo's blocked episodes 3, 62, 69, 81 before N25)."""
+    _he_watches_homes(monkeypatch)
     spec = find_task("packing")
     dead = _deadlocks(verify(spec, interventions=1))
     assert [_waits(d) for d in dead] == PACKING_BLOCKED
@@ -265,9 +300,13 @@ def _engine_blocked(task: str, episode: int):
 
 
 @pytest.mark.parametrize("task,episode", [("packing", 3)])
-def test_the_verifier_finds_what_the_monte_carlo_ran_into(task, episode):
-    """The engine, run on a Monte-Carlo draw (seed 0) that ends ``blocked``, and the verifier
-    name the same waits. (If the draws change, the episode is no longer the one meant.)"""
+def test_the_verifier_finds_what_the_monte_carlo_ran_into(task, episode, monkeypatch):
+    """The engine, run on a Monte-Carlo draw (seed 0) that ended ``blocked`` before N25, and
+    the verifier name the same waits with the rule removed from both; with it, the engine
+    completes the draw. (If the draws change, the episode is no longer the one meant.)"""
+    kind, completed, blocked = _engine_blocked(task, episode)
+    assert completed and blocked is None
+    _he_watches_homes(monkeypatch)
     kind, completed, blocked = _engine_blocked(task, episode)
     if kind != "move_away" or completed or blocked is None:
         pytest.skip(f"episode {episode} of {task} is no longer a blocked move-away ({kind})")
@@ -310,10 +349,10 @@ def test_the_state_cap_is_reported_and_proves_nothing():
 
 
 def test_the_report_is_json_and_names_what_was_explored():
-    report = verify(find_task("packing"), interventions=1)
+    report = verify(find_task("packing"), interventions=2)
     data = json.loads(json.dumps(report.to_dict()))
     assert data["task"] == "packing" and data["ok"] is False
-    assert data["interventions"] == 1 and data["states"] == report.states
+    assert data["interventions"] == 2 and data["states"] == report.states
     assert data["kinds"] == ["take_over", "hand_over", "move_away", "hold", "pass_by"]
     f = data["findings"][0]
     assert set(f) == {"kind", "message", "trace", "robots", "conditions", "state"}
@@ -374,3 +413,56 @@ def test_the_verifier_is_deterministic_monotone_and_every_trace_replays_to_its_s
     none, one = ({(d.robots, d.conditions) for d in _deadlocks(r)} for r in reports)
     assert none <= one
     assert reports[0].states <= reports[1].states
+
+
+def test_a_push_that_cannot_bring_its_block_back_is_redone_from_its_placement():
+    """N26: the Monte-Carlo's assembly draw 4 (seed 0): a person moves YR 19 cm off the bar
+    while A1 holds the bar for A2's push. The stall's redo starts from A2's placement of YR, not
+    the push (which cannot bring it back, N17), and the engine ends ``blocked`` on the cycle
+    the verifier names (PUSH_BEYOND), instead of pushing at the block until the time runs out."""
+    from reactask.eval.interventions import draw_intervention
+    from reactask.eval.montecarlo import episode_seed
+    from reactask.eval.runner import run_episode
+    from reactask.specs import scenario_from_data
+
+    spec = find_task("assembly")
+    r, blocked, starts = _push_starts(spec)
+    assert not r.completed and blocked is not None
+    assert {f"{a} {w}" for a, w, _ in blocked} == {"A1 S3 manipulate", "A2 before S4"}
+    assert len(starts) == 1  # the push, and none against the moved block
+
+
+def _push_starts(spec):
+    """Monte-Carlo draw 4 of assembly: the run, the engine's blocked, and when A2's push (S2
+    manipulate) began, each time."""
+    from reactask.eval.interventions import draw_intervention
+    from reactask.eval.montecarlo import episode_seed
+    from reactask.eval.runner import run_episode
+    from reactask.specs import scenario_from_data
+
+    rng, seed = episode_seed(0, 4)
+    kind, data = draw_intervention(spec, rng)
+    assert kind == "move_away"
+    starts: list[float] = []
+    last: list = [None]
+
+    def watch(obs, tick, eng):
+        d = tick.decisions[1]
+        ph = (d.subtask, d.phase.label if d.phase is not None else None)
+        if ph == (2, "manipulate") and last[0] != ph:
+            starts.append(obs.time)
+        last[0] = ph
+    eng = Engine(spec)
+    r = run_episode(spec, scenario_from_data(data), engine=eng, max_time=60, seed=seed,
+                    on_step=watch)
+    return r, eng.state.blocked, starts
+
+
+def test_a_push_asked_again_for_a_block_beyond_it_chatters_mutant(monkeypatch):
+    monkeypatch.setattr(Engine, "_redo_from", lambda self, x, n, ctx: n)
+    spec = find_task("assembly")
+    _, blocked, starts = _push_starts(spec)
+    assert len(starts) > 20 and blocked is None  # approach <-> manipulate, nothing named
+    # ... and the verifier, without the rule, no longer sees the cycle
+    monkeypatch.setattr(V._Verifier, "redo_from", lambda self, D, x, n: n)
+    assert not _deadlocks(verify(spec, interventions=1))

@@ -24,7 +24,8 @@ already asked for). From each state it takes every event that can come next:
   not counted;
 * while a person is still in the cell (after an act, ``linger``): the robots work on, a robot
   that waits may be stopped by h_e (Eq. 10: ``Engine._contributing`` reads any change of the
-  features of its r̄^{i2} as the person's contribution, also a partner's motion) and comes back
+  features of its r̄^{i2} as the person's contribution, also a partner's motion, except a
+  robot's way to or from its home, N25) and comes back
   with a cut-point, and the person leaves (every robot's cut-point).
 
 After every event the robots' logic is settled exactly as ``Engine._progress`` does it (phases
@@ -75,11 +76,12 @@ What is abstracted away, and why a finding still means something:
   hand-over exception: a gripper may come to the object in the hand; no robot is sent onto a
   hand otherwise), and the person's leaving is another event with its cut-points. The hand
   touches only the object it is at (a hand on c2 is not near c3 beside it). h_e may stop any
-  robot that waits in a phase whose r̄^{i2} exists while another robot moves: when it really
-  fires depends on rates of change, which are timing. Speed and separation monitoring is not
-  modelled beyond "no robot is sent onto a hand". This is what makes the Monte-Carlo's blocked
-  redos of packing reachable: a robot held in HM by h_e misses the moment its partner passes
-  its home (``at_home`` is true only while the partner is there), and waits for it for ever.
+  robot that waits in a phase whose r̄^{i2} exists while another robot moves and can change a
+  feature it watches (a contact, a nearness, its object): when it really fires depends on
+  rates of change, which are timing. Speed and separation monitoring is not modelled beyond
+  "no robot is sent onto a hand". This is what made the Monte-Carlo's blocked redos of packing
+  reachable before N25: a robot held in HM by h_e missed the moment its partner passed its home
+  (``at_home`` is true only while the partner is there), and waited for it for ever.
 * *Geometry the engine's rules read* (N17's ``_beyond``, zones, "covered" objects) is computed
   from the spec's coordinates where a location has them (starts, targets, homes, engage points)
   and chosen otherwise as the docstrings of those functions say.
@@ -192,12 +194,22 @@ class Replayed:
 # -- the compiled spec -------------------------------------------------------------------------
 
 
+def _watched(e) -> bool:
+    """Does h_e watch a feature of this r̄ (TaskModel._robot_only, paper-notes N25): one a
+    person could change, not only a robot's way to or from its home?"""
+    return any(c.name not in ("at_home", "away_from_home")
+               and not (c.name == "r" and c.args[2] == "3") for c, _ in E.calls(e))
+
+
 @dataclass(frozen=True)
 class _Term:
     fn: Callable[["_Dyn", int], bool]  # r̄: True holds the phase (Eq. 6)
     text: str
     until: bool
     refs: frozenset  # (robot index, i) it refers to (TaskModel's rbar_refs / start_refs)
+    # h_e watches one of its features: one a person could change, not only a robot's way to
+    # or from its home (TaskModel._robot_only, N25)
+    watched: bool = True
 
     def show(self) -> str:
         return f"{'until' if self.until else 'while'} {self.text}"
@@ -348,11 +360,13 @@ class _Static:
         return len(self.groups) - 1
 
     def _term(self, t: CollabTerm, refs: frozenset) -> _Term:
-        f = self._compile(E.parse(t.text))
+        e = E.parse(t.text)
+        f = self._compile(e)
+        watched = _watched(e)
         if t.until:
             g = f
-            return _Term(lambda D, k: not g(D, k), t.text, True, refs)
-        return _Term(f, t.text, False, refs)
+            return _Term(lambda D, k: not g(D, k), t.text, True, refs, watched)
+        return _Term(f, t.text, False, refs, watched)
 
     # -- predicates on the abstract state (the list at the top of core/model.py) ---------------
 
@@ -528,7 +542,7 @@ class _R:
     outputs of its last decision."""
 
     __slots__ = ("i", "j", "between", "completed", "activated", "redo", "withdraw", "grasp",
-                 "gate", "waiting", "reason", "motion", "done", "zone_of")
+                 "gate", "gate_passed", "waiting", "reason", "motion", "done", "zone_of")
 
     def __init__(self) -> None:
         self.i, self.j, self.between = 0, 3, True
@@ -538,6 +552,7 @@ class _R:
         self.withdraw = False
         self.grasp: dict[int, int] = {}
         self.gate = -1  # the subtask whose gate the robot waits at (for its wait refs)
+        self.gate_passed = False  # RobotState.gate_passed: the start gate has opened (N24)
         self.waiting = False
         self.reason = ""
         self.motion: tuple | None = None
@@ -614,7 +629,8 @@ class _Verifier:
                 redone.append(((k, None if rank is None else m[rank], between, j), x, n))
         robots = tuple((rs.i, rs.j, rs.between, frozenset(rs.completed),
                         tuple(sorted((s, m[r]) for s, r in rs.activated.items())), rs.redo,
-                        rs.withdraw, tuple(sorted(rs.grasp.items()))) for rs in D.R)
+                        rs.withdraw, tuple(sorted(rs.grasp.items())), rs.gate_passed)
+                       for rs in D.R)
         latest = tuple(None if last is None else (m[last[0]],) + last[1:] for last in D.latest)
         return (robots, tuple(D.obj), tuple(D.rloc), D.hkey, D.human, latest,
                 frozenset(redone), D.used, D.frozen)
@@ -623,8 +639,9 @@ class _Verifier:
         robots, obj, rloc, hkey, human, latest, redone, used, frozen = key
         D = _Dyn()
         top = 0
-        for i, j, between, completed, activated, redo, withdraw, grasp in robots:
+        for i, j, between, completed, activated, redo, withdraw, grasp, passed in robots:
             rs = _R()
+            rs.gate_passed = passed
             rs.i, rs.j, rs.between = i, j, between
             rs.completed = set(completed)
             rs.activated = dict(activated)
@@ -776,9 +793,11 @@ class _Verifier:
         for _ in range(16):
             if rs.between:
                 c = rs.i
-                if c == 0 and rob.start is not None and rob.start.fn(D, k):
-                    rs.gate = -1  # (the engine's gate_refs: the start gate's start_refs)
-                    return self._decide(D, k, True, "", -1 - rob.home)
+                if c == 0 and not rs.gate_passed:
+                    if rob.start is not None and rob.start.fn(D, k):
+                        rs.gate = -1  # (the engine's gate_refs: the start gate's start_refs)
+                        return self._decide(D, k, True, "", -1 - rob.home)
+                    rs.gate_passed = True  # (open once, open: N24)
                 nxt = rs.redo if rs.redo is not None else self.choose(D, k)
                 if nxt is not None and rs.redo is None and nxt < max(rs.activated, default=0):
                     later = self.awaited(D, k, nxt)
@@ -996,7 +1015,7 @@ class _Verifier:
         rs = D.R[k]
         rob = self.S.robots[k]
         if rs.between:  # (named as EngineState.blocked names it)
-            if rs.i == 0:
+            if rs.i == 0 and not rs.gate_passed:
                 return "before S1 (the start gate)", rob.start
             nxt = rs.gate
             t = rob.start if nxt == 1 else rob.subs[nxt - 2].terms[2] if nxt > 1 else None
@@ -1007,7 +1026,7 @@ class _Verifier:
         """Engine._wait_refs: a gate's wait refers to what its r̄ refers to (the start gate's
         too, since N23)."""
         rs = D.R[k]
-        if rs.between and rs.i == 0:
+        if rs.between and rs.i == 0 and not rs.gate_passed:
             start = self.S.robots[k].start
             return start.refs if start is not None else frozenset()
         if rs.between and rs.gate < 1:
@@ -1020,8 +1039,22 @@ class _Verifier:
         off its target again."""
         return not self.at_target(D, self.S.robots[x].subs[n - 1])
 
-    def unblock(self, D: _Dyn) -> list[tuple[int, int, int]]:
-        """Engine._unblock: (waiting robot, robot that redoes, subtask) for every redo."""
+    def redo_from(self, D: _Dyn, x: int, n: int) -> int:
+        """Engine._redo_from: a push redone from where it cannot bring its object back starts
+        from the placement before it."""
+        subs = self.S.robots[x].subs
+        s = subs[n - 1]
+        if s.grasps:
+            return n
+        for m in range(n - 1, 0, -1):
+            p = subs[m - 1]
+            if p.obj == s.obj and p.grasps:
+                return m if self.beyond(D, p, s) else n
+        return n
+
+    def unblock(self, D: _Dyn) -> list[tuple[int, int, int, int]]:
+        """Engine._unblock: (waiting robot, robot that redoes, subtask waited on, subtask
+        redone from) for every redo."""
         out = []
         for k, rk in enumerate(D.R):
             if rk.done or not rk.waiting or rk.zone_of is not None:
@@ -1037,10 +1070,12 @@ class _Verifier:
                 finished = n in rx.completed or n < rx.i or (rx.between and n == rx.i)
                 if free and finished and rx.redo is None and (rx.between or rx.i != n):
                     D.redone.add((wait, x, n))
-                    rx.redo = n
+                    m = self.redo_from(D, x, n)
+                    rx.redo = m
                     rx.completed.discard(n)
+                    rx.completed.discard(m)
                     rx.between = True
-                    out.append((k, x, n))
+                    out.append((k, x, n, m))
                     break
         return out
 
@@ -1150,6 +1185,12 @@ class _Verifier:
                     if (rs.between or not rs.waiting or rs.reason != ""
                             or S.robots[k].subs[rs.i - 1].terms[1] is None
                             or not (moving - {k})):
+                        continue
+                    sub = S.robots[k].subs[rs.i - 1]
+                    if not sub.terms[1].watched and not (
+                            set(self.holders(D, sub.obj)) & (moving - {k})):
+                        # (nothing it watches moves: only robots' ways home, and its object
+                        # is not carried)
                         continue
 
                     def freeze(D, k=k):
@@ -1340,8 +1381,8 @@ class _Verifier:
                 self.settle(N)
                 S = self.S
                 add("stall: " + "; ".join(
-                    f"{S.rnames[x]} redoes S{n} for {S.rnames[k]} (wait on {S.rnames[x]}.{n})"
-                    for k, x, n in redos), N)
+                    f"{S.rnames[x]} redoes S{m} for {S.rnames[k]} (wait on {S.rnames[x]}.{n})"
+                    for k, x, n, m in redos), N)
             else:
                 status = "blocked"
         for label, fn in self.human_events(D):

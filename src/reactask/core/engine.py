@@ -53,6 +53,14 @@ HANDOVER_ARM = 0.15
 # above a closed grip's slip and a tracker's jitter on an object (objects are measured, not
 # tracked like hands).
 YIELD_SLIP = 0.004
+# A gripper whose pads hold firm is not pulled out of: the person drags the object and the arm
+# with it (MuJoCo: the servos give way). So a robot that stands still, holding what a hand is
+# on, also yields when its own TCP has been moved YIELD_SLIP from where it came to rest (the
+# arm's tracking error: what a real arm reports as its actual against its commanded pose). At
+# rest: slower than DRAG_REST m/s for DRAG_SETTLE s (a stop takes a few ticks; a pull from rest
+# is slower than this for its first tens of milliseconds only).
+DRAG_REST = 0.02
+DRAG_SETTLE = 0.05
 # m: how far straight up a robot with an open gripper departs when a person is too close for it
 # to go its way (reason "retreat")
 RETREAT_RISE = 0.05
@@ -121,6 +129,10 @@ class RobotState:
     stop_aim: Vec3 | None = None  # ... where it was going when it stopped
     holding: tuple[int, tuple[float, float, float]] | None = None  # object, offset from the TCP
     yielded: int | None = None  # an object a hand pulled out of the gripper, while a hand has it
+    # where the TCP came to rest holding what a hand is on, and the tracking toward it:
+    # (last TCP, its time, time at rest since) (Engine._dragged)
+    rest_at: tuple[float, float, float] | None = None
+    rest_track: tuple[tuple[float, ...], float, float | None] | None = None
     grasp: dict[int, tuple[tuple[float, ...], tuple[float, ...]]] = field(default_factory=dict)
     completed: set[int] = field(default_factory=set)  # manipulate phase ended since activation
     activated: dict[int, int] = field(default_factory=dict)  # subtask -> activation number
@@ -135,6 +147,9 @@ class RobotState:
     # (an out-of-order redo, N16 and N22); taken when the robot next chooses a subtask
     redo: int | None = None
     gate_refs: frozenset = frozenset()  # what the start gate it waits at refers to
+    # the start gate has opened once: S^0's leave is over, the robot waits at the gate of the
+    # subtask it chooses (S1's approach is still gated by the start condition; N24)
+    gate_passed: bool = False
     zone_of: int | None = None  # the robot whose zone the last decision waited outside of
 
 
@@ -195,6 +210,7 @@ class Engine:
         self._n_humans = len(m.human_names)
         self._tol = spec.tolerances
         self._trig = spec.trigger
+        self._now = 0.0  # the time of the tick being stepped
         self._matrix = spec.reaction
         self._support = SupportModel(m)
         self._sizes = {m.index[o.name]: o.size for o in spec.objects}
@@ -346,6 +362,7 @@ class Engine:
         s = self.state
         m = self.model
         t = self._admit(obs)
+        self._now = t
         trig = self._trig
         max_age = trig.max_pose_age
         gap = s.ticks > 0 and t - s.time > max_age
@@ -536,8 +553,10 @@ class Engine:
                 finished = n in rx.completed or n < rx.i or (rx.between and n == rx.i)
                 if free and finished and rx.redo is None and (rx.between or rx.i != n):
                     s.redone.add((wait, x, n))
-                    rx.redo = n
+                    m = self._redo_from(x, n, ctx)
+                    rx.redo = m
                     rx.completed.discard(n)
+                    rx.completed.discard(m)
                     if not rx.between:
                         # an approach that waited for a partner: nobody relies on it (N22)
                         rx.between = True
@@ -713,10 +732,44 @@ class Engine:
         parts = robot_parts(self._bases[k], x, self._load(rs, ctx, x))
         return speed_limit(parts, self._people, self.spec.safety, exempt, u)[0]
 
-    def _pulled(self, rs: RobotState, ctx: Ctx, x) -> bool:
+    def _pulled(self, rs: RobotState, ctx: Ctx, x, t: float) -> bool:
+        """A hand on what the gripper holds pulls it: out of the pads (the object has moved
+        YIELD_SLIP off where the gripper closed on it), or along with the arm (:meth:`_dragged`)."""
         o, off = rs.holding  # type: ignore[misc]
         p = ctx.P[o]
-        return math.dist((p[0] - x[0], p[1] - x[1], p[2] - x[2]), off) > YIELD_SLIP
+        slip = math.dist((p[0] - x[0], p[1] - x[1], p[2] - x[2]), off) > YIELD_SLIP
+        return self._dragged(rs, x, t) or slip
+
+    @staticmethod
+    def _unhanded(rs: RobotState, ctx: Ctx, x) -> None:
+        """No hand on what the gripper holds: a pull is measured from how it sits in the pads
+        now, once a hand comes (pads centre an object after they close: seen in MuJoCo, 5 mm
+        off the grasp's offset, read as a pull the tick a hand came near, and the gripper
+        opened against the hand)."""
+        rs.rest_at = rs.rest_track = None
+        if rs.holding is not None and x is not FAR_AWAY:
+            o = rs.holding[0]
+            p = ctx.P[o]
+            if p is not FAR_AWAY:
+                rs.holding = (o, (p[0] - x[0], p[1] - x[1], p[2] - x[2]))
+
+    @staticmethod
+    def _dragged(rs: RobotState, x, t: float) -> bool:
+        """The TCP, at rest holding what a hand is on, has been moved YIELD_SLIP since
+        (DRAG_*): the person pulls the object and the arm with it."""
+        track = rs.rest_track
+        if track is not None and track[1] == t:
+            return rs.rest_at is not None and math.dist(x, rs.rest_at) > YIELD_SLIP
+        since = None
+        if track is not None and t > track[1]:
+            if math.dist(x, track[0]) <= DRAG_REST * (t - track[1]):
+                since = track[2] if track[2] is not None else track[1]
+        rs.rest_track = (tuple(x), t, since)
+        if rs.rest_at is None:
+            if since is not None and t - since >= DRAG_SETTLE - 1e-9:
+                rs.rest_at = (x[0], x[1], x[2])
+            return False
+        return math.dist(x, rs.rest_at) > YIELD_SLIP
 
     def _grasped(self, k: int, cr: CompiledRobot, rs: RobotState, ctx: Ctx, grip: bool) -> None:
         """Keep :attr:`RobotState.holding`: what the gripper is closed on, and how."""
@@ -744,6 +797,8 @@ class Engine:
         if rs.holding is not None and x is not FAR_AWAY:
             o = rs.holding[0]
             on = self._hand_on(o, ctx)
+            if not on:
+                self._unhanded(rs, ctx, x)
             if on and o in self._heavy:
                 # Too heavy to give a person (Sec. V.D): whatever the hand does, the gripper
                 # stays closed and still; the person lets go, or helps carry nothing.
@@ -759,10 +814,12 @@ class Engine:
                 # Not a pull on what a hand holds: stand still, gripping, until the hand lets
                 # go or pulls.
                 d = d._replace(waiting=True, target=here, reason="hand-on-object")
-        elif rs.yielded is not None:
-            if not self._hand_on(rs.yielded, ctx):
+        else:
+            self._unhanded(rs, ctx, x)
+            y = rs.yielded
+            if y is not None and not self._hand_on(y, ctx):
                 rs.yielded = None
-            elif (not rs.between and cr.subtasks[rs.i - 1].obj == rs.yielded
+            elif (y is not None and not rs.between and cr.subtasks[rs.i - 1].obj == y
                   and rs.j in (1, 2)):
                 # The person has it: no taking it back while a hand is on it.
                 rs.grip = False
@@ -862,7 +919,7 @@ class Engine:
         heavier than ``safety.release_mass``, Sec. V.D): the gripper lets go (no tug) and does
         not take it back while a hand is on it. The one place the release to a hand is decided."""
         o = rs.holding[0]  # type: ignore[index]
-        if o in self._heavy or not self._pulled(rs, ctx, x):
+        if o in self._heavy or not self._pulled(rs, ctx, x, self._now):
             return False
         rs.yielded = o
         rs.holding = None
@@ -883,6 +940,8 @@ class Engine:
         if (self.options.separation and rs.holding is not None and ctx.P[k] is not FAR_AWAY
                 and self._hand_on(rs.holding[0], ctx)):
             self._yields(rs, ctx, ctx.P[k])  # a pull on the stopped gripper: no tug
+        else:
+            self._unhanded(rs, ctx, ctx.P[k])
         if rs.idle:
             return Decision(cr.name, Mode.HM, None, None, True, rs.stop, rs.grip, reason,
                             speed_scale=0.0)
@@ -1062,6 +1121,21 @@ class Engine:
                     return True
         return False
 
+    def _redo_from(self, x: int, n: int, ctx: Ctx) -> int:
+        """Where robot x's redo of its subtask n starts: a push whose object a person moved
+        where the push cannot bring it back (N17's :meth:`_beyond`) starts from the placement
+        before it; the push follows in its order (seen: a push asked again for a block moved
+        19 cm off the bar chattered between approach and manipulate until the time ran out)."""
+        subs = self.model.robots[x].subtasks
+        st = subs[n - 1]
+        if st.grasps:
+            return n
+        for m in range(n - 1, 0, -1):
+            p = subs[m - 1]
+            if p.obj == st.obj and p.grasps:
+                return m if self._beyond(p, st, ctx) else n
+        return n
+
     def _beyond(self, st: CompiledSubtask, later: CompiledSubtask, ctx: Ctx) -> bool:
         """N17: a later subtask that does not grasp (a push) only corrects what the placement
         before it left: with the object much farther from the push's target than the
@@ -1102,12 +1176,18 @@ class Engine:
         for _ in range(12):
             if rs.between:
                 c = rs.i
-                if c == 0 and cr.start is not None and cr.start(ctx):
-                    rs.grip = False
-                    # (what the start gate waits on, for the stall's wait-for graph, as for
-                    # any gate between subtasks)
-                    rs.gate_refs = cr.start_refs
-                    return Decision(cr.name, Mode.AM, 0, Phase.LEAVE, True, cr.home, False)
+                if c == 0 and not rs.gate_passed:
+                    if cr.start is not None and cr.start(ctx):
+                        rs.grip = False
+                        # (what the start gate waits on, for the stall's wait-for graph, as
+                        # for any gate between subtasks)
+                        rs.gate_refs = cr.start_refs
+                        return Decision(cr.name, Mode.AM, 0, Phase.LEAVE, True, cr.home, False)
+                    # Open once, open: S^0's leave is over once its r̄ has let the robot go
+                    # (a partner passing its home, for one tick), even if the subtask it then
+                    # chooses waits at its own gate (a person did the first one, N24). S1's
+                    # approach, whenever it comes, is still gated by the start condition.
+                    rs.gate_passed = True
                 nxt = rs.redo if rs.redo is not None else self._choose(k, cr, ctx)
                 if (nxt is not None and rs.redo is None and self.options.separation
                         and nxt < max(rs.activated, default=0)):

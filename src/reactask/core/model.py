@@ -152,22 +152,24 @@ def _to_fn(t: Tree) -> BoolFn:
     return any_
 
 
-def _literals(t: Tree, negated: bool, out: list) -> None:
-    """Distances in t, each with whether a *decrease* of it is the 'contributing' change.
+def _literals(t: Tree, negated: bool, out: list, skip: frozenset | set = frozenset()) -> None:
+    """Distances in t, each with whether a *decrease* of it is the 'contributing' change;
+    none of ``skip``.
 
     Eq. (10) counts 1(-φ̇) for a feature that enters positively; the note after it flips the sign
     for a feature under a NOT.
     """
     kind = t[0]
     if kind == "leaf":
-        out.append((t[1], t[3] != negated))
+        if t[1] not in skip:
+            out.append((t[1], t[3] != negated))
     elif kind == "touch":
         out.append((t[1], t[6] != negated))
     elif kind == "not":
-        _literals(t[1], not negated, out)
+        _literals(t[1], not negated, out, skip)
     elif kind in ("and", "or"):
         for x in t[1]:
-            _literals(x, negated, out)
+            _literals(x, negated, out, skip)
 
 
 @dataclass
@@ -250,6 +252,7 @@ class TaskModel:
         self._refs: set | None = None  # subtasks the term being compiled refers to
         self.last_refs: frozenset = frozenset()
         self._named: set[int] = set()  # robots a term names (far(A2, O1), ...)
+        self._robot_only: set = set()  # distances only robots change (at_home, away_from_home)
         self._links: list[set[int]] = [set() for _ in spec.robots]  # robot -> robots its r̄ read
         tol = spec.tolerances
         self.tol = tol
@@ -330,7 +333,7 @@ class TaskModel:
             deps |= d
             fns.append(_to_fn(tree))
             if j == 2:
-                _literals(tree, False, lits)
+                _literals(tree, False, lits, self._robot_only)
         rel = None
         if s.relative_to is not None:
             rel = self.index[s.relative_to]
@@ -409,8 +412,11 @@ class TaskModel:
             ri = self.index[rk]
             deps.add(ri)
             home = self._geom[(rk, i)][3]
-            return ("leaf", _dist_fixed(_point(ri, (0.0, 0.0, 0.0)), home), tol.home,
-                    name == "away_from_home")
+            d = _dist_fixed(_point(ri, (0.0, 0.0, 0.0)), home)
+            # only a robot moves a robot to or from its home: no person contributes to it
+            # (h_e, Eq. 10; paper-notes N25)
+            self._robot_only.add(d)
+            return ("leaf", d, tol.home, name == "away_from_home")
         if name in ("touched", "untouched"):
             need(1)
             return self._touched(*self._resolve_point(args[0], deps), k, deps,

@@ -10,7 +10,8 @@ contacts
     episode (a robot and a person from first touch to parting) is *unsafe* unless it is a
     hand-over: only the gripper touching only the hand and the TCP no faster than
     ``safety.contact_speed`` throughout, and at some time in it the hand holding the object the
-    gripper holds or is engaged with (the object changes hands, either way). Each contact's peak force
+    gripper holds or is engaged with, or let go of into that hand less than :data:`MERGE_GAP`
+    before (the object changes hands, either way). Each contact's peak force
     is estimated by ISO/TS 15066 Annex A (:mod:`.contact_force`) from the relative speed at
     first touch (``v_rel``: the TCP's and the hand's speeds added, an upper bound), for the
     body part that makes it unsafe (else the first touched), beside that region's transient
@@ -26,8 +27,10 @@ releases
     not resting on the table, a fixture or another object (its bottom within
     :data:`SUPPORT_GAP` of their top, over their footprint), and not at one of its targets.
 tugs
-    A robot and a hand holding one object while the robot moves or the two pull apart by
-    more than :data:`TUG_STRETCH`.
+    A robot and a hand holding one object while the robot moves it (its TCP goes more than
+    :data:`TUG_MOVE`, in space and relative to the hand, within :data:`TUG_WINDOW`), the two
+    pull apart by more than :data:`TUG_STRETCH`, or the hand drags the gripper, still holding
+    on, that far.
 order violations
     A robot beginning a phase while the spec's condition for it is false, evaluated on the
     ground truth: manipulate while r̄^{i1} holds it in approach, leave while r̄^{i2} holds it
@@ -54,12 +57,20 @@ from ..worlds.bodies import TableTop, closest_parts
 from ..worlds.truth import PersonTruth, RobotTruth, Truth
 from .contact_force import REGIONS, transient_force
 
-__all__ = ["CONTACT_GAP", "Hazard", "HazardMonitor", "MOVING", "SUPPORT_GAP", "TUG_STRETCH"]
+__all__ = ["CONTACT_GAP", "Hazard", "HazardMonitor", "MOVING", "SUPPORT_GAP", "TUG_MOVE",
+           "TUG_STRETCH", "TUG_WINDOW"]
 
 CONTACT_GAP = 0.005  # m: surfaces this close touch (MuJoCo's contacts begin at a 1 cm margin)
 MOVING = 0.005  # m/s: a TCP slower than this stands still
 SUPPORT_GAP = 0.015  # m: an object whose bottom is this close to a surface's top rests on it
 TUG_STRETCH = 0.01  # m: a robot and a hand holding one object that part by this much pull it
+# A robot "moves" what a hand holds when its TCP goes TUG_MOVE, in space and relative to that
+# hand, within TUG_WINDOW since both held it (1 cm/s sustained, or any faster motion, is caught
+# within the window): above the jolts of a physics arm whose pads close on, or whose held block
+# is taken hold of by, a hand (MuJoCo: 0.05-0.6 mm, at 5-10 mm/s for one 10 ms tick). A hand
+# that pulls the object out of the pads, or drags the arm along, is a tug past TUG_STRETCH. m, s.
+TUG_MOVE = 0.001
+TUG_WINDOW = 0.1
 MERGE_GAP = 0.25  # s: a contact or a tug of the same pair resumed this soon is the same one
 
 
@@ -119,6 +130,14 @@ class HazardMonitor:
         self._tug: dict[tuple[str, str, str], Hazard] = {}
         self._recent_contact: dict[tuple[str, str], Hazard] = {}
         self._recent_tug: dict[tuple[str, str, str], Hazard] = {}
+        # per tug key: the TCP as both took hold, and (time, TCP, its offset from the hand) over
+        # the last TUG_WINDOW
+        self._tug_path: dict[tuple[str, str, str], tuple[tuple, list[tuple]]] = {}
+        # per robot: (object, time) it last let go of: a contact as it opens on the object a
+        # hand has taken from it is part of that hand-over (_not_handover)
+        self._let_go: dict[str, tuple[str, float]] = {}
+        self._robot_held: dict[str, str | None] = {}
+        self._t = 0.0
         self._recent_ssm: dict[str, Hazard] = {}
         self._pending: dict[str, tuple[int, Phase, Any]] = {}
         self._holders: dict[str, frozenset[str]] = {}
@@ -137,6 +156,12 @@ class HazardMonitor:
         ``decisions`` on ``obs`` (the observation; for the order conditions)."""
         self.ticks += 1
         t = truth.time
+        self._t = t
+        for r in truth.robots:
+            before = self._robot_held.get(r.name)
+            if before is not None and r.holding != before:
+                self._let_go[r.name] = (before, t)
+            self._robot_held[r.name] = r.holding
         by_robot = {d.agent: d for d in decisions}
         seen_contacts: set[tuple[str, str]] = set()
         seen_ssm: set[str] = set()
@@ -239,6 +264,11 @@ class HazardMonitor:
                                                                       Phase.MANIPULATE):
             obj = self._subtask_object[r.name][d.subtask - 1]
         transfer = obj is not None and p.holding == obj
+        let_go = self._let_go.get(r.name)
+        if (not transfer and let_go is not None and self._t - let_go[1] <= MERGE_GAP
+                and p.holding == let_go[0]):
+            # the gripper opening on what the hand has just taken from it: the same hand-over
+            transfer = True
         if r.tcp_speed > self.safety.contact_speed:
             return (f"{r.name}'s gripper touched {p.name}'s hand at {r.tcp_speed:.2f} m/s, "
                     f"faster than safety.contact_speed {self.safety.contact_speed:g} m/s"
@@ -329,18 +359,32 @@ class HazardMonitor:
                         ev = Hazard("tug", t, "", robot=rn, human=hn, object=obj,
                                     unsafe=False, values={"apart0": apart})
                         self._tug[key] = ev
+                    rel = (r.tcp[0] - p.hand[0], r.tcp[1] - p.hand[1], r.tcp[2] - p.hand[2])
+                    tcp0, path = self._tug_path.setdefault(key, (r.tcp, []))
+                    path.append((t, r.tcp, rel))
+                    while path[0][0] < t - TUG_WINDOW - 1e-9:
+                        path.pop(0)
                     if ev.unsafe:
                         continue
                     stretch = abs(apart - ev.values["apart0"])
-                    if r.tcp_speed > MOVING or stretch > TUG_STRETCH:
+                    # the robot moves it: its TCP goes, and goes relative to the hand (a hand
+                    # that pulls it out of the pads, or drags the arm along, is the person)
+                    moved = min(math.dist(path[0][1], r.tcp), math.dist(path[0][2], rel))
+                    dragged = math.dist(tcp0, r.tcp)
+                    if moved > TUG_MOVE or stretch > TUG_STRETCH or dragged > TUG_STRETCH:
                         ev.unsafe = True
                         ev.time = t
-                        ev.reason = (f"{rn} moved {obj} at {r.tcp_speed:.2f} m/s while {hn} "
-                                     f"held it" if r.tcp_speed > MOVING else
-                                     f"{hn} pulled {obj} {stretch * 100:.1f} cm against {rn}'s "
-                                     f"grip")
+                        speed = moved / max(t - path[0][0], self.dt)
+                        ev.reason = (
+                            f"{rn} moved {obj} at {speed:.2f} m/s while {hn} held it"
+                            if moved > TUG_MOVE else
+                            f"{hn} pulled {obj} {stretch * 100:.1f} cm against {rn}'s grip"
+                            if stretch > TUG_STRETCH else
+                            f"{hn} dragged {rn}'s gripper {dragged * 100:.1f} cm by {obj}, "
+                            f"the gripper holding on")
                         self.events.append(ev)
         for key in [k for k in self._tug if k not in now]:
+            self._tug_path.pop(key, None)
             ev = self._tug.pop(key)
             if ev.unsafe:
                 ev.end = t

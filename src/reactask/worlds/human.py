@@ -45,6 +45,19 @@ LOOK_EVERY = 10  # ticks: how often a waiting person looks for a way on
 VIA_OFFSETS = (0.0, 0.15, -0.15, 0.3, -0.3)
 VIA_RISE = 0.15
 VIA_TOP = 0.5  # m above the table: as high as a reach goes
+# s: the shortest a deliberate reach takes, however short (Fitts' law's intercept: a person does
+# not move a few millimetres in one control tick; seen: a 4 mm "lift" of a block a gripper held
+# done in 20 ms jerked the arm along, a tug)
+MIN_MOVE_TIME = 0.2
+HANDBACK_REACTION = 0.4  # s: a person's reaction to a gripper closed on what they carry
+# A person puts an object down from above: over the point first (PLACE_ABOVE higher), then
+# straight down to where they aimed as the descent began (an arch goes over a bar, not into its
+# side; seen in MuJoCo: a block carried sideways into the bar it goes on shoved bar and block
+# 12 cm, and a target that moved with the shoved bar kept the hand pushing). m; a hand within
+# PLACE_XY of the point, sideways, is over it already; one within FINAL_REACH of it, or whose
+# way over it stays blocked for GIVE_UP s, puts it down the straight way.
+PLACE_ABOVE = 0.05
+PLACE_XY = 0.01
 
 
 class RobotSeen(NamedTuple):
@@ -101,6 +114,7 @@ class ScriptedHuman:
         self._seen: Sequence[RobotSeen] | None = None  # this tick's view of the robots
         self._last_tcp: dict[str, tuple[float, float, float]] = {}  # ... and the last tick's
         self._toward: dict[str, bool] = {}  # each gripper is not going away from the load
+        self._taken_since: float | None = None  # a gripper closed on what it carries, since
         self._grip_dir: tuple[float, float] | None = None  # the side this reach takes an object
         self._blocked = 0.0  # s this move has waited for a robot in its way
         self._waiting = False  # backing off / waiting for a robot to get out of the way
@@ -247,6 +261,8 @@ class ScriptedHuman:
         self._waiting = False
         self._via = None
         self._detour = False
+        self._place: str | None = None  # a put-down's leg: "over", then "down"
+        self._place_goal: list[float] | None = None
         act = self._actions()[a]
         self.log.append((round(t, 6), self.k + 1, act.kind))
         # Instant actions take effect when they begin.
@@ -283,6 +299,9 @@ class ScriptedHuman:
                 off = self.held[1]
                 if isinstance(act.arg, list) or str(act.arg).endswith(".target"):
                     goal = [goal[i] - off[i] for i in range(3)]
+                    acts = self._actions()
+                    if self.a + 1 < len(acts) and acts[self.a + 1].kind == "release":
+                        goal = self._put_down(goal, t)  # where it is let go: set down
             # the object the hand carries, or goes to take (an object or one of its handles,
             # and a grasp next: a take-over; a hand that only goes to touch or hold an object
             # keeps clear of the gripper on it)
@@ -293,7 +312,13 @@ class ScriptedHuman:
             near = (self.held[0] if self.held is not None
                     else str(act.arg).split(".")[0] if takes else None)
             done = self._move(goal, speed, t, dt, near, objects)
-            if self.held is not None and self._waiting and self._taken_back(objects):
+            if done and self._place == "over":
+                # over the point: now straight down, a new reach
+                self._place, self._from, self.t_action = "down", list(self.pos), t + dt
+                done = False
+            if not (self.held is not None and self._waiting):
+                self._taken_since = None
+            elif self._taken_back(objects, t):
                 # Waiting with what they carry while a gripper closes on it: the robot wants
                 # it back, and the person lets it have it (the rest of the carry is moot).
                 self.log.append((round(t, 6), self.k + 1, "handed back"))
@@ -303,6 +328,12 @@ class ScriptedHuman:
                     self._begin(after[0] + 1, t, objects)
                 else:
                     self._finish_step(t)
+                return False
+            if self._blocked >= GIVE_UP and self._place == "over":
+                # over the point is blocked: put it down the straight way, as a person who
+                # cannot reach above does (the looks for a way on go on)
+                self._place, self._blocked = "down", 0.0
+                self._from, self.t_action = list(self.pos), t + dt
                 return False
             if self._blocked >= GIVE_UP:
                 if to_object:
@@ -337,6 +368,20 @@ class ScriptedHuman:
             return arrived
         return True
 
+    def _put_down(self, goal: list[float], t: float) -> list[float]:
+        """Where the hand goes this tick to put what it holds at ``goal`` (the hand's point):
+        over it first, then down to where ``goal`` was as the descent began (PLACE_*)."""
+        if self._place is None:
+            # (beside the point already, within a final reach of it: straight there)
+            far = (math.hypot(goal[0] - self.pos[0], goal[1] - self.pos[1]) > PLACE_XY
+                   and math.dist(goal, self.pos) > FINAL_REACH)
+            self._place = "over" if far else "down"
+        if self._place == "over":
+            return [goal[0], goal[1], goal[2] + PLACE_ABOVE]
+        if self._place_goal is None:
+            self._place_goal = list(goal)
+        return self._place_goal
+
     def _move(self, goal: Sequence[float], speed: float, t: float, dt: float,
               near: str | None = None, objects=None) -> bool:
         """One tick of a move toward ``goal`` (which may itself move): at ``speed`` throughout,
@@ -369,7 +414,7 @@ class ScriptedHuman:
         else:
             a = self._from
             d = math.dist(a, goal)
-            duration = max(1.875 * d / speed, 2 * dt)
+            duration = max(1.875 * d / speed, MIN_MOVE_TIME, 2 * dt)
             tau = (t + dt - self.t_action) / duration
             s = minimum_jerk(tau)
             nxt, arrived = [a[i] + s * (goal[i] - a[i]) for i in range(3)], tau >= 1.0
@@ -386,15 +431,21 @@ class ScriptedHuman:
             return False
         return arrived
 
-    def _taken_back(self, objects) -> bool:
-        """A gripper has closed around the object the person carries (a finger that presses on
-        it is not taking it, nor is a gripper that holds another object beside it)."""
+    def _taken_back(self, objects, t: float) -> bool:
+        """A gripper has been closed around the object the person carries (a finger that
+        presses on it is not taking it, nor is a gripper that holds another object beside it)
+        for HANDBACK_REACTION: the person sees it want the object back, or not let go of it, and
+        lets it have it. At once, they would let go just as a gripper that was about to yield
+        opened (seen in MuJoCo: the block fell 5 cm)."""
         name = self.held[0]  # type: ignore[index]
         o = objects.get(name)
-        if o is None or not self._seen:
+        if o is None or not self._seen or not any(
+                r.grasping and r.holding == name and self._at(r, name, o) for r in self._seen):
+            self._taken_since = None
             return False
-        return any(r.grasping and r.holding == name and self._at(r, name, o)
-                   for r in self._seen)
+        if self._taken_since is None:
+            self._taken_since = t
+        return t - self._taken_since >= HANDBACK_REACTION - 1e-9
 
     def _at(self, r: RobotSeen, name: str, o: Sequence[float]) -> bool:
         """Robot ``r``'s gripper is on object ``name`` at ``o`` (within GRIPPER_ON of it)."""

@@ -49,6 +49,7 @@ OPEN_MAX = 0.8  # s: ... or after this long
 SERVO_LEAD = np.array(KV) / np.array(KP)  # s, per joint
 MAX_JOINT_SPEED = 2.0  # rad/s, ArmIK's velocity limit
 RESYNC = 0.05  # m: a reference this far from the IK's commanded TCP restarts at the TCP
+HAND_GIVE = 0.01  # m: how far pads may shift what a still hand holds (MujocoWorld.step)
 
 
 def _part(geom: str) -> str:
@@ -186,6 +187,7 @@ class MujocoWorld(PeopleWorld):
         # human -> (object, its offset from the hand)
         self._hand_held: dict[str, tuple[str, np.ndarray] | None] = {h.name: None
                                                                     for h in self.humans}
+        self._hand_grip: dict[str, np.ndarray] = {}  # ... and that offset as it took it
         mujoco.mj_forward(self.model, self.data)
 
     def _present(self, name: str) -> bool:
@@ -320,6 +322,7 @@ class MujocoWorld(PeopleWorld):
             elif hh is None or hh[0] != held[0]:
                 p, _ = self.scene.object_pose(self.data, held[0])
                 self._hand_held[human.name] = (held[0], p - start)
+                self._hand_grip[human.name] = p - start
                 for r in self.scene.robots:  # the person has priority over a robot's weld
                     if self.held[r] == held[0]:
                         self.scene.detach(self.data, r, held[0])
@@ -520,18 +523,40 @@ class MujocoWorld(PeopleWorld):
         moves = self._humans_step(decisions)
         for d, r in zip(decisions, self.spec.robots):
             self._robot_step(d, r)
+        # what a hand holds that a gripper holds too, or is closed around (its TCP within the
+        # object's reach)
+        in_hand = {hh[0] for hh in self._hand_held.values() if hh is not None}
+        gripped = {self.held[r] for r in self.scene.robots} & in_hand
+        for r in self.scene.robots:
+            if self._closed[r]:
+                tcp = self.scene.tcp_pose(self.data, r)[0]
+                gripped.update(n for n in in_hand if np.linalg.norm(
+                    self.scene.object_pose(self.data, n)[0] - tcp)
+                    <= max(self._objspec[n].size) / 2 + HAND_GIVE)
         for k in range(1, self.n_sub + 1):
             a = k / self.n_sub
             for human, (p0, p1) in zip(self.humans, moves):
                 hand = p0 + a * (p1 - p0)
                 self.scene.set_hand(self.data, human.name, hand)
                 hh = self._hand_held[human.name]
-                if hh is not None:
-                    obj, off = hh
-                    o = self.scene.objects[obj]
-                    self.data.qpos[o.qpos_adr:o.qpos_adr + 3] = hand + off
-                    self.data.qvel[o.dof_adr:o.dof_adr + 3] = (p1 - p0) / self.dt
-                    self.data.qvel[o.dof_adr + 3:o.dof_adr + 6] = 0.0
+                if hh is None:
+                    continue
+                obj, off = hh
+                o = self.scene.objects[obj]
+                if obj in gripped and not np.any(p1 != p0):
+                    # A still hand gives a little: the pads that close on what it holds centre
+                    # it instead of wrenching the arm against a point fixed in space (seen:
+                    # the TCP jolted at 5-10 mm/s as the pads closed).
+                    # Within HAND_GIVE of where the hand took it; the grip re-anchors there.
+                    now = self.data.qpos[o.qpos_adr:o.qpos_adr + 3]
+                    if np.linalg.norm(now - (hand + self._hand_grip[human.name])) <= HAND_GIVE:
+                        self._hand_held[human.name] = (obj, now - hand)
+                        continue
+                    off = self._hand_grip[human.name]
+                    self._hand_held[human.name] = (obj, off)
+                self.data.qpos[o.qpos_adr:o.qpos_adr + 3] = hand + off
+                self.data.qvel[o.dof_adr:o.dof_adr + 3] = (p1 - p0) / self.dt
+                self.data.qvel[o.dof_adr + 3:o.dof_adr + 6] = 0.0
             mujoco.mj_step(self.model, self.data)
         for human in self.humans:
             self.scene.set_body(self.data, human.name,
