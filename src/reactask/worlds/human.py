@@ -50,7 +50,8 @@ VIA_TOP = 0.5  # m above the table: as high as a reach goes
 # done in 20 ms jerked the arm along, a tug)
 MIN_MOVE_TIME = 0.2
 HANDBACK_REACTION = 0.4  # s: a person's reaction to a gripper closed on what they carry
-# A person puts an object down from above: over the point first (PLACE_ABOVE higher), then
+# A person puts an object where a subtask puts it (a move to ``R.i.target`` before a release)
+# from above: over the point first (PLACE_ABOVE higher), then
 # straight down to where they aimed as the descent began (an arch goes over a bar, not into its
 # side; seen in MuJoCo: a block carried sideways into the bar it goes on shoved bar and block
 # 12 cm, and a target that moved with the shoved bar kept the hand pushing). m; a hand within
@@ -300,8 +301,12 @@ class ScriptedHuman:
                 if isinstance(act.arg, list) or str(act.arg).endswith(".target"):
                     goal = [goal[i] - off[i] for i in range(3)]
                     acts = self._actions()
-                    if self.a + 1 < len(acts) and acts[self.a + 1].kind == "release":
-                        goal = self._put_down(goal, t)  # where it is let go: set down
+                    if (isinstance(act.arg, str) and self.a + 1 < len(acts)
+                            and acts[self.a + 1].kind == "release"):
+                        # to where a subtask puts it, and let go there: set down from above (a
+                        # point of the script's own is its author's way: A-(c) slides YR along
+                        # the bar, which lifting would lift)
+                        goal = self._put_down(goal, t)
             # the object the hand carries, or goes to take (an object or one of its handles,
             # and a grasp next: a take-over; a hand that only goes to touch or hold an object
             # keeps clear of the gripper on it)

@@ -49,7 +49,8 @@ OPEN_MAX = 0.8  # s: ... or after this long
 SERVO_LEAD = np.array(KV) / np.array(KP)  # s, per joint
 MAX_JOINT_SPEED = 2.0  # rad/s, ArmIK's velocity limit
 RESYNC = 0.05  # m: a reference this far from the IK's commanded TCP restarts at the TCP
-HAND_GIVE = 0.01  # m: how far pads may shift what a still hand holds (MujocoWorld.step)
+HAND_GIVE = 0.01  # m: how far pads may shift what a still hand holds (MujocoWorld.step) ...
+HAND_GIVE_SPEED = 0.01  # m/s: ... pads of an arm slower than this (closing, not leaving)
 
 
 def _part(geom: str) -> str:
@@ -523,11 +524,12 @@ class MujocoWorld(PeopleWorld):
         moves = self._humans_step(decisions)
         for d, r in zip(decisions, self.spec.robots):
             self._robot_step(d, r)
-        # what a hand holds that a gripper holds too, or is closed around (its TCP within the
-        # object's reach)
+        # what a hand holds that a gripper standing still holds too, or is closed around (its
+        # TCP within the object's reach); an arm that moves drags nothing out of a hand
         in_hand = {hh[0] for hh in self._hand_held.values() if hh is not None}
-        gripped = {self.held[r] for r in self.scene.robots} & in_hand
-        for r in self.scene.robots:
+        still = [r for r in self.scene.robots if self._tcp_speed[r] <= HAND_GIVE_SPEED]
+        gripped = {self.held[r] for r in still} & in_hand
+        for r in still:
             if self._closed[r]:
                 tcp = self.scene.tcp_pose(self.data, r)[0]
                 gripped.update(n for n in in_hand if np.linalg.norm(
