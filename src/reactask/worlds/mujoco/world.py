@@ -188,7 +188,8 @@ class MujocoWorld(PeopleWorld):
         # human -> (object, its offset from the hand)
         self._hand_held: dict[str, tuple[str, np.ndarray] | None] = {h.name: None
                                                                     for h in self.humans}
-        self._hand_grip: dict[str, np.ndarray] = {}  # ... and that offset as it took it
+        # ... and that offset as it took it, for an object it took free (not from a gripper)
+        self._hand_grip: dict[str, np.ndarray] = {}
         mujoco.mj_forward(self.model, self.data)
 
     def _present(self, name: str) -> bool:
@@ -323,7 +324,14 @@ class MujocoWorld(PeopleWorld):
             elif hh is None or hh[0] != held[0]:
                 p, _ = self.scene.object_pose(self.data, held[0])
                 self._hand_held[human.name] = (held[0], p - start)
-                self._hand_grip[human.name] = p - start
+                # (the give is for a gripper that comes to what the hand holds out, a
+                # hand-over; what the hand takes from a gripper it holds as it took it)
+                taken = any(self.held[r] == held[0] or (self._closed[r] and self._gripped(r)
+                                                        == held[0]) for r in self.scene.robots)
+                if taken:
+                    self._hand_grip.pop(human.name, None)
+                else:
+                    self._hand_grip[human.name] = p - start
                 for r in self.scene.robots:  # the person has priority over a robot's weld
                     if self.held[r] == held[0]:
                         self.scene.detach(self.data, r, held[0])
@@ -545,7 +553,8 @@ class MujocoWorld(PeopleWorld):
                     continue
                 obj, off = hh
                 o = self.scene.objects[obj]
-                if obj in gripped and not np.any(p1 != p0):
+                if (obj in gripped and human.name in self._hand_grip
+                        and not np.any(p1 != p0)):
                     # A still hand gives a little: the pads that close on what it holds centre
                     # it instead of wrenching the arm against a point fixed in space (seen:
                     # the TCP jolted at 5-10 mm/s as the pads closed).
