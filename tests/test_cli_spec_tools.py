@@ -119,11 +119,12 @@ def test_graph_draws_a_shipped_task(tmp_path):
 
 def test_the_report_lists_what_verify_finds(tmp_path):
     out = tmp_path / "rep"
-    p = cli("report", "--out", str(out), "--cases", "P-a", "--episodes", "0")
+    p = cli("report", "--out", str(out), "--cases", "A-a", "--episodes", "0")
     assert p.returncode == 0, p.stderr
     page = (out / "index.html").read_text()
-    assert "graph-packing.svg" in page
-    assert "2 findings" in page and "waits on: A2 S4 manipulate: until at_home(A1.4)" in page
+    assert "graph-assembly.svg" in page
+    # (paper-notes N26: the cycle a block moved beyond A2's push leaves)
+    assert "1 finding" in page and "waits on: A1 S3 manipulate: until at_target(A2.2)" in page
 
 
 def test_report_on_a_users_cell(tmp_path):
