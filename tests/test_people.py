@@ -360,3 +360,86 @@ def test_a_gripper_that_holds_another_object_beside_the_carried_one_is_not_takin
 
     h, _, _ = _carry(at, steps, until=10.0)
     assert "handed back" not in [a for _, _, a in h.log] and h.held is not None
+
+
+def _trace(steps, motion="minimum_jerk", speed=1.0, until=20.0):
+    """The palm's path of a person running ``steps`` with no robot in view."""
+    spec, h = _person(steps, motion=motion, speed=speed)
+    objs = _objects(spec)
+    t, path = 0.0, []
+    while not h.done and t < until:
+        h.step(t, 0.01, (), objs, [])
+        t += 0.01
+        if h.held is not None:
+            objs[h.held[0]] = [h.pos[i] + h.held[1][i] for i in range(3)]
+        path.append((round(t, 2), tuple(h.pos), h.held is not None))
+    return h, objs, path
+
+
+def test_a_person_sets_what_goes_to_a_target_down_from_above():
+    """O3 carried to where A1's S3 puts it (A1.3.target, then released): the palm goes over the
+    point first (PLACE_ABOVE higher) and comes straight down the last PLACE_ABOVE; a point of
+    the script's own is followed as written (A-(c) slides a block along the bar)."""
+    from reactask.worlds import human
+
+    steps = [{"actions": ["enter", {"move": "O3"}, {"grasp": "O3"}, {"move": "A1.3.target"},
+                          "release", "exit"]}]
+    h, objs, path = _trace(steps)
+    spec = find_task("stacking")
+    target = spec.robots[0].subtasks[2].target
+    assert objs["O3"] == pytest.approx(list(target), abs=0.002)
+    held = [p for _, p, holding in path if holding]
+    low = _last_descent(held, human.PLACE_ABOVE)
+    # below the over point, the hand is above the point it lets go at (within 2 mm)
+    assert low and all(math.hypot(p[0] - held[-1][0], p[1] - held[-1][1]) < 0.002 for p in low)
+    # the same carry to the point as a list goes straight there
+    pt = [list(target)]
+    steps = [{"actions": ["enter", {"move": "O3"}, {"grasp": "O3"}, {"move": pt[0]},
+                          "release", "exit"]}]
+    _, _, path = _trace(steps)
+    held = [p for _, p, holding in path if holding]
+    assert max(p[2] for p in held) < held[-1][2] + human.PLACE_ABOVE - 0.005  # never over it
+
+
+def _last_descent(held, above):
+    """The carry's points after it was last ``above`` (less 5 mm) over where it let go."""
+    top = held[-1][2] + above - 0.005
+    last = max(i for i, p in enumerate(held) if p[2] >= top)
+    return held[last + 1:]
+
+
+def test_no_reach_is_shorter_than_a_persons_shortest_movement():
+    """A 4 mm reach at 1 m/s takes MIN_MOVE_TIME (0.2 s), not one tick."""
+    from reactask.worlds import human
+
+    spec = find_task("stacking")
+    o1 = list(spec.objects[0].position)
+    start = [o1[0], o1[1], o1[2] + 0.1]
+    steps = [{"actions": ["enter", {"move": start}, {"move": [start[0], start[1],
+                                                                start[2] + 0.004]}]}]
+    h, _, path = _trace(steps)
+    began = [t for t, _, a in h.log if a == "move"][-1]
+    moving = [t for (t, p, _), (_, q, _) in zip(path, path[1:]) if t > began and p != q]
+    assert human.MIN_MOVE_TIME == 0.2 and len(moving) >= 19  # 0.2 s of 10 ms ticks
+
+
+def test_a_person_hands_back_only_after_seeing_the_gripper_keep_it():
+    """A gripper closed on what the person carries while they wait: they let go after
+    HANDBACK_REACTION (0.4 s), not at once (a gripper about to yield would open as they let go:
+    the object fell)."""
+    from reactask.worlds import human
+
+    steps = [{"actions": ["enter", {"move": "O2"}, {"grasp": "O2"},
+                          {"move": [0.0, 0.10, 0.03]}, "release", "exit"]}]
+    first = []
+
+    def seen(h, objs):
+        o = objs["O2"]
+        if h.held is None or not h._waiting:
+            return [RobotSeen("A1", (0.0, 0.17, 0.05), True, 0.0, None)]
+        first.append(len(first))
+        return [RobotSeen("A1", tuple(o), True, 0.0, "O2", True)]
+
+    h, _, _ = _carry(seen, steps, until=10.0)
+    back = [t for t, _, a in h.log if a == "handed back"]
+    assert human.HANDBACK_REACTION == 0.4 and back and len(first) >= 40  # 0.4 s of ticks

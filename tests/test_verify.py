@@ -420,11 +420,6 @@ def test_a_push_that_cannot_bring_its_block_back_is_redone_from_its_placement():
     while A1 holds the bar for A2's push. The stall's redo starts from A2's placement of YR, not
     the push (which cannot bring it back, N17), and the engine ends ``blocked`` on the cycle
     the verifier names (PUSH_BEYOND), instead of pushing at the block until the time runs out."""
-    from reactask.eval.interventions import draw_intervention
-    from reactask.eval.montecarlo import episode_seed
-    from reactask.eval.runner import run_episode
-    from reactask.specs import scenario_from_data
-
     spec = find_task("assembly")
     r, blocked, starts = _push_starts(spec)
     assert not r.completed and blocked is not None
