@@ -681,7 +681,7 @@ def test_a_hand_that_drags_the_arm_by_a_held_block_makes_it_let_go():
 
 
 def test_a_dragged_arm_is_not_seen_without_the_rule_mutant(monkeypatch):
-    monkeypatch.setattr(Engine, "_dragged", staticmethod(lambda rs, x, t: False))
+    monkeypatch.setattr(Engine, "_dragged", lambda self, rs, ctx, x, t: False)
     _, out, _ = _hand_on_held_block()
     assert all(d.grip for d in out)  # dragged 12 mm, still gripping: a tug
 
@@ -700,3 +700,37 @@ def test_a_centred_block_reads_as_a_pull_without_the_re_anchoring_mutant(monkeyp
     monkeypatch.setattr(Engine, "_unhanded", staticmethod(forget_only))
     before, out, _ = _hand_on_held_block(drift=0.005, drag=0.0)
     assert not before.grip or not all(d.grip for d in out)
+
+
+def test_an_arm_that_drifts_under_a_still_hand_is_not_pulled():
+    """Fail safe: the TCP and B drift 1 mm a tick (a servo, a late pose) while the hand beside B
+    stays still: no pull, the gripper keeps B (opening would drop it, 8 cm up, from a hand that
+    only touches it). Without the hand's part of the rule it opened at 4 mm."""
+    from reactask.core.engine import Engine as E
+
+    spec = _grip_spec()
+    eng = E(spec)
+    t = [0.0]
+
+    def step(tcp, b, hand=None):
+        t[0] += 0.01
+        pos = {"A1": tcp, "B": b}
+        if hand is not None:
+            pos["H"] = hand
+        return eng.step(eng.observation(t[0], pos, humans=None if hand else {"H": "absent"}))
+
+    home, b0 = (0.0, -0.1, 0.3), (-0.2, 0.2, 0.02)
+    for _ in range(60):
+        step(home, b0)
+    for _ in range(30):
+        step(b0, b0)
+    up = (b0[0], b0[1], 0.1)
+    for _ in range(20):
+        step(up, up)
+    hand = (up[0], up[1] + 0.05, up[2])
+    for _ in range(20):
+        step(up, up, hand)
+    for n in range(1, 13):
+        p = (up[0] + 0.001 * n, up[1], up[2])
+        assert step(p, p, hand).decisions[0].grip, n
+

@@ -132,6 +132,7 @@ class RobotState:
     # where the TCP came to rest holding what a hand is on, and the tracking toward it:
     # (last TCP, its time, time at rest since) (Engine._dragged)
     rest_at: tuple[float, float, float] | None = None
+    rest_hands: tuple = ()  # ... and where the hands were then (human rows)
     rest_track: tuple[tuple[float, ...], float, float | None] | None = None
     grasp: dict[int, tuple[tuple[float, ...], tuple[float, ...]]] = field(default_factory=dict)
     completed: set[int] = field(default_factory=set)  # manipulate phase ended since activation
@@ -738,7 +739,7 @@ class Engine:
         o, off = rs.holding  # type: ignore[misc]
         p = ctx.P[o]
         slip = math.dist((p[0] - x[0], p[1] - x[1], p[2] - x[2]), off) > YIELD_SLIP
-        return self._dragged(rs, x, t) or slip
+        return self._dragged(rs, ctx, x, t) or slip
 
     @staticmethod
     def _unhanded(rs: RobotState, ctx: Ctx, x) -> None:
@@ -747,19 +748,21 @@ class Engine:
         off the grasp's offset, read as a pull the tick a hand came near, and the gripper
         opened against the hand)."""
         rs.rest_at = rs.rest_track = None
+        rs.rest_hands = ()
         if rs.holding is not None and x is not FAR_AWAY:
             o = rs.holding[0]
             p = ctx.P[o]
             if p is not FAR_AWAY:
                 rs.holding = (o, (p[0] - x[0], p[1] - x[1], p[2] - x[2]))
 
-    @staticmethod
-    def _dragged(rs: RobotState, x, t: float) -> bool:
+    def _dragged(self, rs: RobotState, ctx: Ctx, x, t: float) -> bool:
         """The TCP, at rest holding what a hand is on, has been moved YIELD_SLIP since
-        (DRAG_*): the person pulls the object and the arm with it."""
+        (DRAG_*), and so has a hand: the person pulls the object and the arm with it. An arm
+        that drifts under a still hand is no pull (it would open on an object the hand only
+        touches, in mid-air)."""
         track = rs.rest_track
         if track is not None and track[1] == t:
-            return rs.rest_at is not None and math.dist(x, rs.rest_at) > YIELD_SLIP
+            return rs.rest_at is not None and self._pulled_along(rs, ctx, x)
         since = None
         if track is not None and t > track[1]:
             if math.dist(x, track[0]) <= DRAG_REST * (t - track[1]):
@@ -768,8 +771,18 @@ class Engine:
         if rs.rest_at is None:
             if since is not None and t - since >= DRAG_SETTLE - 1e-9:
                 rs.rest_at = (x[0], x[1], x[2])
+                rs.rest_hands = tuple(ctx.P[h] for h in self.model.human_idx)
             return False
-        return math.dist(x, rs.rest_at) > YIELD_SLIP
+        return self._pulled_along(rs, ctx, x)
+
+    def _pulled_along(self, rs: RobotState, ctx: Ctx, x) -> bool:
+        if math.dist(x, rs.rest_at) <= YIELD_SLIP:  # type: ignore[arg-type]
+            return False
+        for h, was in zip(self.model.human_idx, rs.rest_hands):
+            p = ctx.P[h]
+            if p is not FAR_AWAY and was is not FAR_AWAY and math.dist(p, was) > YIELD_SLIP:
+                return True
+        return False
 
     def _grasped(self, k: int, cr: CompiledRobot, rs: RobotState, ctx: Ctx, grip: bool) -> None:
         """Keep :attr:`RobotState.holding`: what the gripper is closed on, and how."""
