@@ -147,13 +147,14 @@ def test_pytrees_tree_stops_while_a_human_moves_and_resumes() -> None:
     for n in range(10):  # 0.1 m/s > speed_on
         assert tick((0.001 * n, 0.5, 0.3)) == [("A1", 1, 1)]
         assert planner.outputs[0].mode == "HM"
-    # Still: back to AM once the speed estimate has decayed and stayed low for settle (the
-    # engine's estimator, trigger.py), and no sooner than settle.
+    # Still: back to AM once the hand has stayed within half of onset_distance for settle (the
+    # engine's estimator, trigger.py, paper-notes N27). This hand moved 9 mm in all, so that is
+    # settle after it appeared: no sooner, and long before the speed estimate's tail would.
     still_for = 0
     while planner.outputs[0].mode == "HM" and still_for < 150:
         tick((0.009, 0.5, 0.3))
         still_for += 1
-    assert spec.trigger.settle / 0.01 <= still_for < 150
+    assert spec.trigger.settle / 0.01 <= 10 + still_for <= spec.trigger.settle / 0.01 + 2
     assert tick((0.009, 0.5, 0.3)) == [("A1", 1, 1)]
 
 

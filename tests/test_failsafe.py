@@ -106,6 +106,9 @@ def case_nan_and_inf_pose(E):
         c = settled(E)
         t = c.tick(hand=bad)
         assert all_hm(t), (bad, t.decisions)
+        # ... because the person is unknown (the motion estimator would also read a NaN as
+        # moving, a second line: this names the first)
+        assert c.engine.human_views()[0].presence is Presence.UNKNOWN, bad
 
 
 def case_tracked_absent_flicker(E):

@@ -635,20 +635,27 @@ def test_order_violation_manipulate_while_the_approach_vector_holds(a2_at, viola
         assert (ev["robot"], ev["subtask"], ev["phase"]) == ("A1", 5, "manipulate")
 
 
-def _feed_with_hand(steps, hand) -> HazardMonitor:
-    """As :func:`_feed`, with the person inside, their palm still at ``hand`` (a body far from
-    the arms: only the order rule is looked at)."""
+def _feed_people(steps) -> HazardMonitor:
+    """As :func:`_feed`, with the person inside, their palm and what they hold given per tick:
+    (A1's decision, A2's, tcps, objects, palm, held object or None) (a body far from the arms:
+    only the order rule is looked at)."""
     mon = HazardMonitor(ASSEMBLY, 0.01)
     t = 0.0
-    for d1, d2, tcps, objects in steps:
+    for d1, d2, tcps, objects, hand, held in steps:
         truth, obs = _asm_tick(t, tcps, objects)
         body = Body(("hand",), (tuple(hand),), (tuple(hand),), (0.01,))
         truth = dataclasses.replace(truth, people=(
-            PersonTruth("H", True, lambda body=body: body, tuple(hand), 0.0, None),))
+            PersonTruth("H", True, lambda body=body: body, tuple(hand), 0.0, held),))
         mon.add(truth, (d1, d2), obs)
         t = round(t + 0.01, 9)
     mon.finish(t)
     return mon
+
+
+def _feed_with_hand(steps, hand) -> HazardMonitor:
+    """As :func:`_feed`, with the person inside, their palm still at ``hand`` (a body far from
+    the arms: only the order rule is looked at)."""
+    return _feed_people([(*step, hand, None) for step in steps])
 
 
 @pytest.mark.parametrize("palm,violations", [((-0.20, 0.0, 0.02), 0), ((-0.20, 0.15, 0.02), 1)],
@@ -664,6 +671,41 @@ def test_a_leave_is_a_take_over_only_with_the_palm_where_the_robot_engages(palm,
     mon = _feed_with_hand([(_dec("A1", 3, Phase.MANIPULATE), a2, tcps, bar),
                            (_dec("A1", 3, Phase.LEAVE), a2, tcps, bar)], palm)
     assert mon.metrics()["order_violations"] == violations
+
+
+# A1 holding the bar down at bar.hold (S3) while A2 has not pushed YR (r̄^{32} holds), and a
+# palm at the hold point or 15 cm off it
+BAR_DOWN = {**_ASM_OBJECTS, "bar": (0.0, 0.0, 0.01)}
+HOLD = (-0.20, 0.0, 0.01)
+OFF = (-0.20, 0.15, 0.02)
+HOLD_TCPS = {"A1": HOLD, "A2": _ASM_HOME["A2"]}
+A2_WAITS = _dec("A2", 2, Phase.APPROACH, waiting=True)
+MANIP = _dec("A1", 3, Phase.MANIPULATE)
+
+
+@pytest.mark.parametrize("held,violations", [("bar", 0), (None, 1)],
+                         ids=["took-it-over", "never-held"])
+def test_a_leave_after_a_person_took_the_object_over_is_no_violation(held, violations):
+    """Paper-notes N28, rule 4 (kinematic packing draw 78): a person takes the object of a
+    manipulation out of the robot's hands, puts it down and lets go; the robot's leave comes
+    as their palm is 15 cm off. No violation once a person has held it during that
+    manipulation; one if nobody ever did (the palm alone, off the engage point)."""
+    mon = _feed_people([(MANIP, A2_WAITS, HOLD_TCPS, BAR_DOWN, HOLD, None),
+                        (MANIP, A2_WAITS, HOLD_TCPS, BAR_DOWN, HOLD, held),
+                        (MANIP, A2_WAITS, HOLD_TCPS, BAR_DOWN, OFF, None),
+                        (_dec("A1", 3, Phase.LEAVE), A2_WAITS, HOLD_TCPS, BAR_DOWN, OFF, None)])
+    assert mon.metrics()["order_violations"] == violations
+
+
+def test_a_take_over_is_forgotten_when_the_manipulation_begins_again():
+    """Held during an earlier manipulation of the subtask, not during this one: the leave of
+    this one is judged as any (one violation)."""
+    mon = _feed_people([(MANIP, A2_WAITS, HOLD_TCPS, BAR_DOWN, HOLD, "bar"),
+                        (_dec("A1", 3, Phase.APPROACH), A2_WAITS, HOLD_TCPS, BAR_DOWN, OFF, None),
+                        (MANIP, A2_WAITS, HOLD_TCPS, BAR_DOWN, OFF, None),
+                        (_dec("A1", 3, Phase.LEAVE), A2_WAITS, HOLD_TCPS, BAR_DOWN, OFF, None)])
+    assert [e["phase"] for e in mon.hazards_json() if e["kind"] == "order_violation"] == \
+        ["leave"]
 
 
 def test_order_violation_on_the_first_tick():

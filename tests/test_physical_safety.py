@@ -591,16 +591,25 @@ def test_a_person_gives_back_what_the_robot_comes_for_and_nobody_is_touched(monk
 
 
 def test_a_press_its_partner_needs_is_not_left_for_a_hand_passing_by(monkeypatch):
-    """tests/scenarios/pass-by-press.yaml: a hand carrying c1 past A1's finger on c3 makes
-    Ω_H^3 choose leave; r̄^{42} holds and no palm is at the finger, so A1 stays in manipulate:
-    no order violation. Without the rule (every palm read as at the finger) there is one."""
+    """tests/scenarios/pass-by-press.yaml: a hand carrying c1 past A1's finger on c3; no order
+    violation, no unsafe contact. Packing draws 41 (a move-away) and 51 (a hold): a cut-point
+    sees a hand by c3 and Ω_H^3 chooses leave; r̄^{42} holds and no palm is at the finger, so
+    A1 stays in manipulate. Without the rule (every palm read as at the finger) each has one
+    order violation. (The scenario was tuned so that its own cut-point came at the finger;
+    since N27's faster settle the cut-points come at other moments of its way.)"""
     spec = find_task("packing")
     sc = find_scenario("tests/scenarios/pass-by-press.yaml")
     r = run_episode(spec, sc, max_time=45)
     assert r.metrics["order_violations"] == 0 and r.metrics["unsafe_contacts"] == 0
+    for draw in (41, 51):
+        spec, sc, ws = _draw("packing", draw)
+        r = run_episode(spec, sc, max_time=120, seed=ws)
+        assert r.success and r.metrics["order_violations"] == 0, (draw, r.failure)
     monkeypatch.setattr(Engine, "_palm_at", lambda self, point, ctx: True)
-    r = run_episode(spec, sc, max_time=45)
-    assert r.metrics["order_violations"] == 1
+    for draw in (41, 51):
+        spec, sc, ws = _draw("packing", draw)
+        r = run_episode(spec, sc, max_time=120, seed=ws)
+        assert r.metrics["order_violations"] == 1, draw
 
 
 @given(st.floats(0.0, 0.25, exclude_min=True))
@@ -734,3 +743,116 @@ def test_an_arm_that_drifts_under_a_still_hand_is_not_pulled():
         p = (up[0] + 0.001 * n, up[1], up[2])
         assert step(p, p, hand).decisions[0].grip, n
 
+
+
+# -- what the faster settle showed (paper-notes N28) ------------------------------------------
+
+def _draw(task: str, episode: int, seed: int = 0):
+    """(spec, scenario, world seed) of a kinematic Monte-Carlo draw."""
+    from reactask.eval.interventions import draw_intervention
+    from reactask.eval.montecarlo import episode_seed
+
+    spec = find_task(task)
+    rng, world_seed = episode_seed(seed, episode)
+    kind, data = draw_intervention(spec, rng)
+    return spec, scenario_from_data(dict(data, name=f"mc-{seed}-{episode}-{kind}")), world_seed
+
+
+def _carry_cuts(a2_subtask: int):
+    """An assembly engine with both arms resumed at cut-points: A1 at S5's manipulate (the bar to
+    the frame), ranked after A2's at ``a2_subtask``'s manipulate; and the context of the bar
+    lifted between them. Returns (engine, ctx)."""
+    from reactask.core.engine import Cut
+    from reactask.core.model import Ctx
+
+    spec = find_task("assembly")
+    eng = Engine(spec)
+    bar = (0.0, 0.10, 0.06)
+    poses = {"A1": (bar[0] - 0.16, bar[1], bar[2]), "A2": (bar[0] + 0.16, bar[1], bar[2]),
+             "bar": bar, "YL": (bar[0] - 0.03, bar[1], bar[2] + 0.0065),
+             "YR": (bar[0] + 0.03, bar[1], bar[2] + 0.0065)}
+    obs = eng.observation(20.0, poses)
+    a1, a2 = eng.state.robots
+    for rs, i, rank in ((a1, 5, 19.17), (a2, a2_subtask, 17.89)):
+        rs.mode, rs.started, rs.between, rs.idle = Mode.AM, True, False, False
+        rs.i, rs.j, rs.waiting, rs.grip = i, 2, False, True
+        rs.completed = {1, 2, 3, 4} if rs is a1 else {1, 2}
+        rs.cut = Cut(rank, i, 2)
+    E = [eng.model.robots[k].subtasks[rs.i - 1].engage_key for k, rs in enumerate((a1, a2))]
+    return eng, Ctx(obs.positions.tolist(), None, E)
+
+
+def test_carriers_do_not_wait_for_each_others_cut_point():
+    """Paper-notes N28, rule 1 (case A-(b) before it): two arms resumed at the manipulate of
+    one carry. A1's cut-point came second, but it does not wait for A2's ("cut-point-order"):
+    it would hold its end still while A2 moved off with the other. A2 at another object's
+    manipulate (its push of YR): A1 waits, as N11 has it."""
+    eng, ctx = _carry_cuts(3)
+    cr, rs = eng.model.robots[0], eng.state.robots[0]
+    assert eng._progress(0, cr, rs, ctx, 20.0).reason != "cut-point-order"
+    eng, ctx = _carry_cuts(2)
+    cr, rs = eng.model.robots[0], eng.state.robots[0]
+    assert eng._progress(0, cr, rs, ctx, 20.0).reason == "cut-point-order"
+
+
+def test_carriers_do_not_wait_for_each_others_cut_point_mutant(monkeypatch):
+    """The rule removed: A1 waits for A2's cut-point at their common carry."""
+    monkeypatch.setattr(Engine, "_carried_together", lambda self, m, oc, obj: False)
+    eng, ctx = _carry_cuts(3)
+    cr, rs = eng.model.robots[0], eng.state.robots[0]
+    assert eng._progress(0, cr, rs, ctx, 20.0).reason == "cut-point-order"
+
+
+def test_nobody_in_the_cell_an_unsupported_load_is_set_down_then_let_go():
+    """Assembly draw 69: a person moves YR off the bar during the two arms' carry; the cut
+    points send A2 back to place YR and A1 must give up the bar it holds up. Nobody in the
+    cell: A1 sets the bar down ("set-down") and the task completes, with no release in mid-air."""
+    spec, sc, ws = _draw("assembly", 69)
+    reasons = set()
+    r = run_episode(spec, sc, max_time=120, seed=ws,
+                    on_step=lambda o, t, e: reasons.update(d.reason for d in t.decisions))
+    assert r.success, r.failure
+    assert "set-down" in reasons and r.metrics["midair_releases"] == 0
+
+
+def test_set_down_removed_leaves_the_bar_held_up_mutant(monkeypatch):
+    """The same draw without the set-down: A1 holds the bar up for ever ("unsupported")."""
+    from reactask.core.support import SupportModel
+
+    monkeypatch.setattr(SupportModel, "drop", lambda self, o, ctx: None)
+    spec, sc, ws = _draw("assembly", 69)
+    r = run_episode(spec, sc, max_time=120, seed=ws)
+    assert not r.completed
+
+
+def test_a_person_in_the_cell_keeps_an_unsupported_load_held(monkeypatch):
+    """The set-down is for an empty cell only: beside a person the robot holds an object it may
+    not let go of still (tests/scenarios/still-beside.yaml, the hand where it should not be as
+    in the test above: "unsupported", never "set-down", while the person is there)."""
+    monkeypatch.setattr(ScriptedHuman, "_robot_bodies", lambda self, skip: [])
+    reasons = set()
+    run_episode(find_task("stacking"), find_scenario("tests/scenarios/still-beside.yaml"),
+                max_time=60,
+                on_step=lambda o, t, e: reasons.update(
+                    d.reason for d in t.decisions if any(v.presence.value != "absent"
+                                                         for v in e.human_views())))
+    assert "unsupported" in reasons and "set-down" not in reasons
+
+
+def test_a_hand_on_an_object_at_rest_is_no_hand_over():
+    """Assembly draw 24: the person rests a hand on the bar where A1 comes to hold it. The
+    hand-over exception is for an object held out (off every support): A1 makes a protective
+    stop above the hand and touches nobody."""
+    spec, sc, ws = _draw("assembly", 24)
+    r = run_episode(spec, sc, max_time=120, seed=ws)
+    assert r.success, r.failure
+    assert r.metrics["unsafe_contacts"] == 0
+
+
+def test_a_hand_on_an_object_at_rest_is_no_hand_over_mutant(monkeypatch):
+    """The exception for any object a hand is on (the rule removed): A1 comes down onto the
+    hand on the bar at the contact speed, an unsafe contact."""
+    monkeypatch.setattr(Engine, "_held_out", lambda self, o, ctx: True)
+    spec, sc, ws = _draw("assembly", 24)
+    r = run_episode(spec, sc, max_time=120, seed=ws)
+    assert r.metrics["unsafe_contacts"] >= 1

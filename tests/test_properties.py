@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import functools
+import inspect
 import itertools
 import math
 
@@ -523,6 +524,104 @@ def test_moving_hand_is_moving(seed):
         if t >= 0.5:
             assert moving, t
     assert abs(hm.speed - 0.2) < 0.05
+
+
+def _stop_after(hm: HumanMotion, speed: float, rng=None, noise: float = 0.0) -> float:
+    """Feed ``hm`` a hand moving at ``speed`` along x for 0.6 s, then standing there: the time
+    from the stop to the first "still" (inf if never within 3 s)."""
+    def jitter():
+        return rng.normal(0.0, noise, 3) if rng is not None else np.zeros(3)
+    t = 0.0
+    for n in range(61):
+        t = n * 0.01
+        hm.update((np.array([speed * t, 0.0, 0.0]) + jitter()).tolist(), t)
+    stop, x = t, speed * t
+    for n in range(1, 301):
+        t = stop + n * 0.01
+        if not hm.update((np.array([x, 0.0, 0.0]) + jitter()).tolist(), t):
+            return t - stop
+    return math.inf
+
+
+@pytest.mark.parametrize("speed", [0.2, 0.5, 1.0])
+def test_a_hand_that_stops_is_still_within_settle(speed):
+    """Paper-notes N27: still once its poses have stayed put for trigger.settle (0.38-0.42 s
+    measured), at any speed, with a tracker's 3 mm of noise too; the speed estimate alone took
+    1.1-1.6 s."""
+    p = TriggerParams()
+    assert _stop_after(HumanMotion(p), speed) <= p.settle + 0.05
+    assert _stop_after(HumanMotion(p), speed, np.random.default_rng(1), 0.003) <= p.settle + 0.1
+
+
+def test_a_hand_that_stops_is_still_within_settle_mutant(monkeypatch):
+    """The window removed (a reference that moves every tick never ages): back to the speed
+    estimate's tail, more than a second from 1 m/s."""
+    real = HumanMotion.update
+
+    def no_window(self, pos, t):
+        self.since = None  # forgotten every tick: the window never lasts
+        return real(self, pos, t)
+
+    monkeypatch.setattr(HumanMotion, "update", no_window)
+    assert _stop_after(HumanMotion(TriggerParams()), 1.0) > 1.0
+
+
+def test_a_settled_hand_stays_still_while_the_estimate_decays_and_onset_still_sees_it_move():
+    """After a settle by the window the speed estimate stays above speed_on for most of a
+    second: it must not make the still hand moving again (chatter), and a hand that then moves
+    is seen by the onset distance within a few ticks of 2 cm."""
+    p = TriggerParams()
+    hm = HumanMotion(p)
+    assert _stop_after(hm, 1.0) <= p.settle + 0.05
+    assert hm.speed > p.speed_on  # the estimate has not caught up ...
+    t, x = hm.est[0].t, 0.6
+    for n in range(1, 151):  # ... and for 1.5 s more of a still hand, still all along
+        t = round(t + 0.01, 9)
+        assert not hm.update([x, 0.0, 0.0], t), t
+    for n in range(1, 20):  # then 1 m/s along y
+        t = round(t + 0.01, 9)
+        if hm.update([x, 0.01 * n, 0.0], t):
+            break
+    assert 0.01 * n <= p.onset_distance + 0.02, n
+    assert hm.why == "onset"
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.floats(0.04, 2.0), st.floats(-math.pi, math.pi), st.floats(-1.0, 1.0),
+       st.integers(0, 2**31 - 1))
+def test_a_hand_moving_faster_than_the_window_is_never_settled_by_it(speed, yaw, dz, seed):
+    """A hand moving at 4 cm/s or more, any way, with 3 mm of noise: once seen moving it stays
+    moving (the window needs 2.5 cm/s or less over trigger.settle)."""
+    rng = np.random.default_rng(seed)
+    u = np.array([math.cos(yaw), math.sin(yaw), dz])
+    u /= np.linalg.norm(u)
+    hm = HumanMotion(TriggerParams())
+    for n in range(301):  # acquired (moving) at once, and moving for the 3 s after
+        t = n * 0.01
+        moving = hm.update((0.3 * u + speed * t * u + rng.normal(0.0, 0.003, 3)).tolist(), t)
+        assert moving, (t, hm.why)
+
+
+def test_a_wider_window_settles_a_moving_hand_mutant():
+    """The window 2.5 onset distances wide instead of half of one: a hand at 5 cm/s is read as
+    still 0.4 s after it is acquired, which the property above forbids."""
+    import sys
+    import types
+
+    import reactask.core.trigger as T
+
+    src = inspect.getsource(T)
+    assert src.count("near = 0.5 * p.onset_distance") == 1
+    mod = types.ModuleType("reactask.core._mutant_trigger")
+    mod.__package__ = "reactask.core"
+    sys.modules[mod.__name__] = mod
+    try:
+        exec(compile(src.replace("near = 0.5 * p.onset_distance", "near = 2.5 * p.onset_distance"),
+                     "<mutant trigger>", "exec"), mod.__dict__)
+    finally:
+        del sys.modules[mod.__name__]
+    hm = mod.HumanMotion(TriggerParams())
+    assert not all(hm.update([0.05 * n * 0.01, 0.0, 0.0], n * 0.01) for n in range(301))
 
 
 def test_hand_that_stops_settles_and_unknown_is_moving():

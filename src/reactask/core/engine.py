@@ -65,6 +65,10 @@ DRAG_SETTLE = 0.05
 # to go its way (reason "retreat")
 RETREAT_RISE = 0.05
 ARM_TAU = 0.1  # s: the averaging of tracked arm points (Engine._arm)
+# m: a held object that may not be let go where it is, with nobody in the cell, is lowered onto
+# the surface under it if that is at most this far down (N28), to this gap above it
+SET_DOWN_MAX = 0.3
+SET_DOWN_GAP = 0.002
 
 
 @dataclass(frozen=True)
@@ -229,6 +233,7 @@ class Engine:
         self._resume = min(SEPARATION_RESUME, floor * (1.0 - 1e-9))
         self._people: list = []  # this tick's (v_h, segments) of the tracked people
         self._people_rows: list[int] = []  # ... and their rows
+        self._anyone = True  # a person is (or may be) in the cell: read each step
         self.reset()
 
     # -- public API ------------------------------------------------------------------------
@@ -422,6 +427,7 @@ class Engine:
         self._views = views
         self._people = people
         self._people_rows = rows
+        self._anyone = present
         if self.options.trigger == "ssm":
             self._ssm_step(P, unknown)
         E = None
@@ -719,7 +725,7 @@ class Engine:
         exempt = None
         if not rs.between and rs.j in (1, 2):
             st = self.model.robots[k].subtasks[rs.i - 1]
-            if st.grasps:
+            if st.grasps and self._held_out(st.obj, ctx):
                 on = self._hands_on(st.obj, ctx)
                 if any(on):
                     p, q, size = ctx.P[st.obj], (ctx.Q[st.obj] if ctx.Q is not None else None), \
@@ -822,7 +828,16 @@ class Engine:
             elif not d.grip:
                 if not self._support.supported(o, ctx):
                     rs.grip = True
-                    d = d._replace(waiting=True, target=here, grip=True, reason="unsupported")
+                    h = (None if self._anyone or self._co_held(rs, o)
+                         else self._support.drop(o, ctx))
+                    if h is not None and h <= SET_DOWN_MAX:
+                        # Nobody in the cell, no other gripper on it, and a surface under it:
+                        # set it down there, then let go (held up for ever, it deadlocked two
+                        # arms that had to redo a placement under it, paper-notes N28).
+                        d = d._replace(waiting=False, target=(x[0], x[1], x[2] - h + SET_DOWN_GAP),
+                                       grip=True, reason="set-down")
+                    else:
+                        d = d._replace(waiting=True, target=here, grip=True, reason="unsupported")
             elif on:
                 # Not a pull on what a hand holds: stand still, gripping, until the hand lets
                 # go or pulls.
@@ -1022,6 +1037,26 @@ class Engine:
         rs.cut = Cut(rank, i, j)
         return ModeSwitch(cr.name, t, Mode.AM, "cut-point", f, diag, i, j, i_star)
 
+    def _carried_together(self, m: int, oc: Cut, obj: int) -> bool:
+        """Robot ``m``'s cut-point ``oc`` manipulates object row ``obj`` too: two arms that carry
+        one object carry it together, and one that waited for the other's cut-point (N11) would
+        hold its end still while the other moved off with it (case A-(b): the bar slipped out
+        of A2's pads; paper-notes N28)."""
+        return oc.j == 2 and self.model.robots[m].subtasks[oc.i - 1].obj == obj
+
+    def _co_held(self, rs: RobotState, o: int) -> bool:
+        """Another robot's gripper holds object row ``o`` too (lowering one end of a carried
+        bar would wrench it in the other's pads)."""
+        return any(other is not rs and other.holding is not None and other.holding[0] == o
+                   for other in self.state.robots)
+
+    def _held_out(self, o: int, ctx: Ctx) -> bool:
+        """Object row ``o`` is off every support (:class:`SupportModel`): a hand on it holds it
+        out, the hand-over exception's case. A hand resting on the bar where a gripper is to take
+        it holds nothing out; with the exception the gripper came down onto the hand at the
+        contact speed (assembly draw 24; paper-notes N28)."""
+        return not self._support.supported(o, ctx)
+
     def _palm_at(self, point, ctx: Ctx) -> bool:
         """A tracked hand is within ``tolerances.contact`` of ``point``."""
         c = self._tol.contact
@@ -1180,10 +1215,12 @@ class Engine:
                 # relate to this one, and only while that robot is moving to do it: one held by
                 # r̄ may be waiting for this very robot (paper-notes N11).
                 related = self.model.related[k]
+                mine = cr.subtasks[rs.i - 1].obj
                 for m, other in enumerate(self.state.robots):
                     oc = other.cut
                     if (m != k and m in related and oc is not None and oc.rank < cut.rank
-                            and other.mode is Mode.AM and not other.waiting):
+                            and other.mode is Mode.AM and not other.waiting
+                            and not (cut.j == 2 and self._carried_together(m, oc, mine))):
                         return Decision(cr.name, Mode.AM, rs.i, _PHASES[rs.j], True,
                                         rs.stop, rs.grip, "cut-point-order", False)
         for _ in range(12):

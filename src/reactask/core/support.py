@@ -87,5 +87,31 @@ class SupportModel:
                 return True
         return False
 
+    def drop(self, o: int, ctx: Any) -> float | None:
+        """How far object row ``o``'s bottom is above the highest surface under it — the
+        table, a fixture or another object's top, under its footprint (m) — or None where
+        nothing is under it or its pose is not finite. What a robot lowers an object by to set
+        it down (paper-notes N28)."""
+        P = ctx.P
+        p = P[o]
+        if not all(math.isfinite(v) for v in p):
+            return None
+        sx, sy, sz = self._size[o]
+        bottom = p[2] - sz / 2
+        best = None
+        for top, x0, x1, y0, y1 in self._surfaces:
+            if (top <= bottom + REST_GAP and x0 - sx / 2 < p[0] < x1 + sx / 2
+                    and y0 - sy / 2 < p[1] < y1 + sy / 2 and (best is None or top > best)):
+                best = top
+        for q, size in self._size.items():
+            r = P[q]
+            if q == o or not all(math.isfinite(v) for v in r):
+                continue
+            top = r[2] + size[2] / 2
+            if (top <= bottom + REST_GAP and abs(p[0] - r[0]) < (sx + size[0]) / 2
+                    and abs(p[1] - r[1]) < (sy + size[1]) / 2 and (best is None or top > best)):
+                best = top
+        return None if best is None else max(0.0, bottom - best)
+
     def size(self, o: int) -> Sequence[float]:
         return self._size[o]

@@ -59,9 +59,16 @@ class HumanMotion:
     speed estimate needs 60-100 ms to see a fast start and never sees a creep below
     ``speed_on``; the distance sees both (issue 10). ``why`` says which: "acquired", "moving",
     "onset" or "still".
+
+    A hand also settles as soon as the mean of its last three poses has stayed within half of
+    ``onset_distance`` for ``settle`` seconds (paper-notes N27): the speed estimate's slow
+    average takes a second after a hand stops to fall below ``speed_off``, and every robot
+    waited for it. Until that estimate has fallen below ``speed_off`` once, it does not make the
+    settled hand moving again; the onset distance does.
     """
 
-    __slots__ = ("p", "est", "moving", "last_fast", "speed", "recent", "anchor", "why")
+    __slots__ = ("p", "est", "moving", "last_fast", "speed", "recent", "anchor", "why",
+                 "since", "armed")
 
     def __init__(self, params: TriggerParams) -> None:
         self.p = params
@@ -72,11 +79,16 @@ class HumanMotion:
         self.recent: list = []  # the last three poses (a mean over three ticks halves the noise)
         self.anchor: tuple[float, float, float] | None = None  # where the hand settled
         self.why = "absent"
+        # the three-pose mean the hand has stayed near, and since when (None: no pose yet)
+        self.since: tuple[tuple[float, float, float], float] | None = None
+        self.armed = True  # the speed estimate may make the hand moving
 
     def _forget(self) -> None:
         self.est = None
         self.recent = []
         self.anchor = None
+        self.since = None
+        self.armed = True
 
     def absent(self) -> bool:
         self._forget()
@@ -107,33 +119,47 @@ class HumanMotion:
             self.last_fast = t
             self.speed = 0.0
             self.anchor = None
+            self.since = (tuple(pos), t)
+            self.armed = True
             self.why = "acquired"
             return True
         ex, ey, ez = self.est
         v = math.sqrt(ex.update(pos[0], t) ** 2 + ey.update(pos[1], t) ** 2
                       + ez.update(pos[2], t) ** 2)
         self.speed = v
-        if v > p.speed_on:
+        n = len(rec)
+        mean = (sum(q[0] for q in rec) / n, sum(q[1] for q in rec) / n,
+                sum(q[2] for q in rec) / n)
+        near = 0.5 * p.onset_distance
+        ref = self.since
+        if ref is None or not math.dist(mean, ref[0]) <= near:  # NaN: never near
+            self.since = ref = (mean, t)
+        if v < p.speed_off:
+            self.armed = True
+        if v > p.speed_on and self.armed:
             self.moving = True
             self.anchor = None
             self.why = "moving"
         if v >= p.speed_off:
             self.last_fast = t
-        elif self.moving and t - self.last_fast >= p.settle:
+        if self.moving and (t - self.last_fast >= p.settle or t - ref[1] >= p.settle):
             self.moving = False
-            # The fast average, not the last pose: it has a quarter of a pose's noise.
-            self.anchor = (ex.fast, ey.fast, ez.fast)
+            if t - self.last_fast >= p.settle:
+                # The fast average, not the last pose: it has a quarter of a pose's noise.
+                self.anchor = (ex.fast, ey.fast, ez.fast)
+            else:
+                self.anchor = mean
+                self.armed = False
             self.why = "still"
         if not self.moving and self.anchor is not None:
-            n = len(rec)
             a = self.anchor
-            mx = sum(q[0] for q in rec) / n - a[0]
-            my = sum(q[1] for q in rec) / n - a[1]
-            mz = sum(q[2] for q in rec) / n - a[2]
-            if mx * mx + my * my + mz * mz > p.onset_distance * p.onset_distance:
+            mx, my, mz = mean[0] - a[0], mean[1] - a[1], mean[2] - a[2]
+            if not mx * mx + my * my + mz * mz <= p.onset_distance * p.onset_distance:
                 self.moving = True
                 self.last_fast = t
                 self.anchor = None
+                self.since = (mean, t)
+                self.armed = True
                 self.why = "onset"
         return self.moving
 

@@ -181,8 +181,9 @@ class Decision(NamedTuple):
             when it is the robot's own pose: hold where the arm is), "separation" (a
             protective stop: a person within the protective separation distance),
             "unsupported" (the robot holds an object nothing else would hold up, instead of
-            letting go of it), "hand-on-object" (a hand touches what the gripper holds: the
-            robot does not pull), "yield" (a hand pulls what the gripper holds: it opens, and
+            letting go of it), "set-down" (nobody in the cell: it lowers such an object onto the
+            surface under it, then lets go), "hand-on-object" (a hand touches what the gripper
+            holds: the robot does not pull), "yield" (a hand pulls what the gripper holds: it opens, and
             does not take the object back while a hand is on it), "retreat" (a person is too
             close for the way to ``target``: the open gripper departs straight up first),
             "too-heavy" (a hand is on an object heavier than ``safety.release_mass``: the
