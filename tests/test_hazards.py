@@ -683,29 +683,22 @@ A2_WAITS = _dec("A2", 2, Phase.APPROACH, waiting=True)
 MANIP = _dec("A1", 3, Phase.MANIPULATE)
 
 
-@pytest.mark.parametrize("held,violations", [("bar", 0), (None, 1)],
-                         ids=["took-it-over", "never-held"])
-def test_a_leave_after_a_person_took_the_object_over_is_no_violation(held, violations):
-    """Paper-notes N28, rule 4 (kinematic packing draw 78): a person takes the object of a
-    manipulation out of the robot's hands, puts it down and lets go; the robot's leave comes
-    as their palm is 15 cm off. No violation once a person has held it during that
-    manipulation; one if nobody ever did (the palm alone, off the engage point)."""
+@pytest.mark.parametrize("at_leave,violations", [("bar", 0), (None, 1)],
+                         ids=["holds-it-at-the-leave", "let-go-before-the-leave"])
+def test_a_person_who_let_go_has_not_taken_the_manipulation_over(at_leave, violations):
+    """A person takes hold of the bar during A1's hold (S3), and holds it still as A1 leaves:
+    no violation (they hold it in A1's place). One who let go before A1's leave, their palm
+    15 cm off, has left the bar to nobody: a violation (paper-notes N28: an exception for "has
+    held it since the manipulation began" was written for packing draw 78 and withdrawn — there
+    the person put c1 at its target and let go, and A1 left c1 unheld before A2 fixed it, which
+    is what the order check is for)."""
+    hand = HOLD if at_leave else OFF
     mon = _feed_people([(MANIP, A2_WAITS, HOLD_TCPS, BAR_DOWN, HOLD, None),
-                        (MANIP, A2_WAITS, HOLD_TCPS, BAR_DOWN, HOLD, held),
-                        (MANIP, A2_WAITS, HOLD_TCPS, BAR_DOWN, OFF, None),
-                        (_dec("A1", 3, Phase.LEAVE), A2_WAITS, HOLD_TCPS, BAR_DOWN, OFF, None)])
+                        (MANIP, A2_WAITS, HOLD_TCPS, BAR_DOWN, HOLD, "bar"),
+                        (MANIP, A2_WAITS, HOLD_TCPS, BAR_DOWN, hand, at_leave),
+                        (_dec("A1", 3, Phase.LEAVE), A2_WAITS, HOLD_TCPS, BAR_DOWN, hand,
+                         at_leave)])
     assert mon.metrics()["order_violations"] == violations
-
-
-def test_a_take_over_is_forgotten_when_the_manipulation_begins_again():
-    """Held during an earlier manipulation of the subtask, not during this one: the leave of
-    this one is judged as any (one violation)."""
-    mon = _feed_people([(MANIP, A2_WAITS, HOLD_TCPS, BAR_DOWN, HOLD, "bar"),
-                        (_dec("A1", 3, Phase.APPROACH), A2_WAITS, HOLD_TCPS, BAR_DOWN, OFF, None),
-                        (MANIP, A2_WAITS, HOLD_TCPS, BAR_DOWN, OFF, None),
-                        (_dec("A1", 3, Phase.LEAVE), A2_WAITS, HOLD_TCPS, BAR_DOWN, OFF, None)])
-    assert [e["phase"] for e in mon.hazards_json() if e["kind"] == "order_violation"] == \
-        ["leave"]
 
 
 def test_order_violation_on_the_first_tick():

@@ -34,9 +34,8 @@ tugs
 order violations
     A robot beginning a phase while the spec's condition for it is false, evaluated on the
     ground truth: manipulate while r̄^{i1} holds it in approach, leave while r̄^{i2} holds it
-    in manipulate (unless a person took that manipulation over: they hold the object, or have
-    held it since the robot began the manipulation, or their palm is within
-    ``tolerances.contact`` of the point the robot engages), a subtask's approach
+    in manipulate (unless a person took that manipulation over: they hold the object, or their
+    palm is within ``tolerances.contact`` of the point the robot engages), a subtask's approach
     while the gate before it (the start condition, or the previous subtask's r̄^{3}) holds it.
     Zones (``robots.*.zone``) are kept by the engine's decisions; a TCP in another arm's zone
     is not counted here (tests/test_physical_safety.py checks it on the ground truth).
@@ -143,9 +142,6 @@ class HazardMonitor:
         self._pending: dict[str, tuple[int, Phase, Any]] = {}
         self._holders: dict[str, frozenset[str]] = {}
         self._prev_phase: dict[str, tuple[int | None, Phase | None]] = {}
-        # robot -> the subtask whose object a person has held since the robot began its
-        # manipulation: taken over (the order check's leave exception)
-        self._taken: dict[str, int] = {}
         self._prev_E: list | None = None
         self.min_separation = math.inf
         self.ssm_time = 0.0
@@ -448,12 +444,6 @@ class HazardMonitor:
             prev = self._prev_phase.get(d.agent)
             now = (d.subtask, d.phase)
             self._prev_phase[d.agent] = now
-            if d.phase is Phase.MANIPULATE and prev != now:
-                self._taken.pop(d.agent, None)
-            if (d.subtask and d.phase is Phase.MANIPULATE
-                    and any(p.holding == cr.subtasks[d.subtask - 1].obj_name
-                            for p in truth.people)):
-                self._taken[d.agent] = d.subtask
             if prev != now:
                 self._pending.pop(d.agent, None)
                 if d.phase is not None and d.subtask:
@@ -468,13 +458,10 @@ class HazardMonitor:
             del self._pending[d.agent]
             i, phase, (fn, which) = pend
             obj = cr.subtasks[i - 1].obj_name
-            if phase is Phase.LEAVE and (any(p.holding == obj for p in truth.people)
-                                         or self._taken.get(d.agent) == i):
-                # A person holds the object, or has held it since the robot began to manipulate
-                # it: they have taken its manipulation over (Sec. V.B, Ω_H with f3 = 0: "the
-                # person has priority"); leaving it to them is the spec's reaction, not a
-                # collaboration abandoned (paper-notes N22; N28: one who has put it at its
-                # target and let go, and is leaving, took it over as much).
+            if phase is Phase.LEAVE and any(p.holding == obj for p in truth.people):
+                # A person holds the object: they have taken its manipulation over (Sec. V.B,
+                # Ω_H with f3 = 0: "the person has priority"); leaving it to them is the spec's
+                # reaction, not a collaboration abandoned (paper-notes N22).
                 continue
             if ctx is None:
                 ctx = self._truth_ctx(truth, obs)
