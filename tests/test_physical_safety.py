@@ -640,13 +640,10 @@ def _grip_spec():
     ), objects=(ObjectSpec("B", (-0.2, 0.2, 0.02)),))
 
 
-def _hand_on_held_block(drift: float = 0.0, drag: float = 0.001, ticks: int = 12):
-    """A1 grasps B and lifts it; B sits ``drift`` (m, along x) further out in the pads than
-    where they closed (pads centring it) while no hand is near; a still hand takes hold of B
-    beside it; after 0.2 s hand, B and the TCP move together ``drag`` m a tick (the arm gives
-    way). Returns the decisions of the drag ticks and the engine."""
-    spec = _grip_spec()
-    eng = Engine(spec)
+def _grip_cell():
+    """The one-arm cell of :func:`_grip_spec` fed by name, A1 at home and B on the table for
+    0.6 s: (engine, step(tcp, b, hand=None) -> Tick, home, B's place)."""
+    eng = Engine(_grip_spec())
     t = [0.0]
 
     def step(tcp, b, hand=None):
@@ -659,6 +656,15 @@ def _hand_on_held_block(drift: float = 0.0, drag: float = 0.001, ticks: int = 12
     home, b0 = (0.0, -0.1, 0.3), (-0.2, 0.2, 0.02)
     for _ in range(60):
         step(home, b0)
+    return eng, step, home, b0
+
+
+def _hand_on_held_block(drift: float = 0.0, drag: float = 0.001, ticks: int = 12):
+    """A1 grasps B and lifts it; B sits ``drift`` (m, along x) further out in the pads than
+    where they closed (pads centring it) while no hand is near; a still hand takes hold of B
+    beside it; after 0.2 s hand, B and the TCP move together ``drag`` m a tick (the arm gives
+    way). Returns the decisions of the drag ticks and the engine."""
+    eng, step, home, b0 = _grip_cell()
     for _ in range(30):  # at the grasp point: manipulate, the gripper closes
         tick = step(b0, b0)
     assert tick.decisions[0].grip and eng.state.robots[0].holding is not None
@@ -715,22 +721,7 @@ def test_an_arm_that_drifts_under_a_still_hand_is_not_pulled():
     """Fail safe: the TCP and B drift 1 mm a tick (a servo, a late pose) while the hand beside B
     stays still: no pull, the gripper keeps B (opening would drop it, 8 cm up, from a hand that
     only touches it). Without the hand's part of the rule it opened at 4 mm."""
-    from reactask.core.engine import Engine as E
-
-    spec = _grip_spec()
-    eng = E(spec)
-    t = [0.0]
-
-    def step(tcp, b, hand=None):
-        t[0] += 0.01
-        pos = {"A1": tcp, "B": b}
-        if hand is not None:
-            pos["H"] = hand
-        return eng.step(eng.observation(t[0], pos, humans=None if hand else {"H": "absent"}))
-
-    home, b0 = (0.0, -0.1, 0.3), (-0.2, 0.2, 0.02)
-    for _ in range(60):
-        step(home, b0)
+    eng, step, home, b0 = _grip_cell()
     for _ in range(30):
         step(b0, b0)
     up = (b0[0], b0[1], 0.1)
