@@ -242,10 +242,11 @@ _MOVE_AWAY = {
 
 
 @pytest.mark.parametrize("task", sorted(_MOVE_AWAY))
-def test_an_out_of_order_redo_completes_within_the_spec(task):
-    """N16 -> N22: no wait is given up; the robot a waiting partner's condition refers to does
-    its finished subtask again, so the partner can go on. Without that (the detection never
-    firing) the robots wait on each other for ever."""
+def test_an_out_of_order_redo_completes_within_the_spec(task, monkeypatch):
+    """N16 -> N22, N29: no wait is given up; the robot a waiting partner's condition refers to
+    does its finished subtask again, so the partner can go on. Without both redo rules (the
+    stall's never firing, and none asked for as a robot chooses its next subtask) the robots
+    wait on each other for ever."""
     sc = scenario_from_data({"name": f"move-away-{task}", "task": task,
                              "steps": [_MOVE_AWAY[task]]})
     spec = find_task(task)
@@ -254,6 +255,7 @@ def test_an_out_of_order_redo_completes_within_the_spec(task):
     assert r.metrics["order_violations"] == 0
     slow = dataclasses.replace(spec, trigger=dataclasses.replace(spec.trigger,
                                                                  stall_release=1000.0))
+    monkeypatch.setattr(Engine, "_awaited_again", lambda self, k, rs, nxt, ctx: None)
     r2 = run_episode(slow, sc, max_time=60)
     assert not r2.completed and r2.metrics["order_violations"] == 0
 
@@ -847,3 +849,30 @@ def test_a_hand_on_an_object_at_rest_is_no_hand_over_mutant(monkeypatch):
     spec, sc, ws = _draw("assembly", 24)
     r = run_episode(spec, sc, max_time=120, seed=ws)
     assert r.metrics["unsafe_contacts"] >= 1
+
+
+def _cut_points(spec, sc, ws):
+    cuts: list = []
+    r = run_episode(spec, sc, max_time=120, seed=ws, on_step=lambda o, t, e: cuts.extend(
+        (s.agent, s.cut_subtask, s.cut_phase) for s in t.switches if s.reason == "cut-point"))
+    return r, cuts
+
+
+def test_a_grasp_at_its_target_is_not_left_while_its_hold_is_needed():
+    """Packing draw 78: a person takes c1 where A1 holds it at its target for A2's fix, puts it
+    back and lets go. A1's cut-point keeps the hold (S1's manipulate, not its leave, paper-notes
+    N28 item 4): no order violation, and A1 does not move off beside the hand."""
+    r, cuts = _cut_points(*_draw("packing", 78))
+    assert r.success, r.failure
+    assert ("A1", 1, 2) in cuts and ("A1", 1, 3) not in cuts
+
+
+def test_a_grasp_at_its_target_left_for_a_hand_beside_it_mutant(monkeypatch):
+    """Without the grasp's case of Engine._leave_forbidden, the draw's leave begins while
+    r̄^{12} holds (the order violation of 2026-12-20), 3 cm from the person's hand."""
+    real = Engine._leave_forbidden
+    monkeypatch.setattr(Engine, "_leave_forbidden", lambda self, rs, st, ctx, far:
+                        False if st.grasps else real(self, rs, st, ctx, far))
+    r, cuts = _cut_points(*_draw("packing", 78))
+    assert ("A1", 1, 3) in cuts
+    assert any(h["kind"] == "order_violation" and h["robot"] == "A1" for h in r.hazards)

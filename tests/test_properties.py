@@ -586,42 +586,102 @@ def test_a_settled_hand_stays_still_while_the_estimate_decays_and_onset_still_se
     assert hm.why == "onset"
 
 
-@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(st.floats(0.04, 2.0), st.floats(-math.pi, math.pi), st.floats(-1.0, 1.0),
-       st.integers(0, 2**31 - 1))
-def test_a_hand_moving_faster_than_the_window_is_never_settled_by_it(speed, yaw, dz, seed):
-    """A hand moving at 4 cm/s or more, any way, with 3 mm of noise: once seen moving it stays
-    moving (the window needs 2.5 cm/s or less over trigger.settle)."""
-    rng = np.random.default_rng(seed)
-    u = np.array([math.cos(yaw), math.sin(yaw), dz])
-    u /= np.linalg.norm(u)
-    hm = HumanMotion(TriggerParams())
-    for n in range(301):  # acquired (moving) at once, and moving for the 3 s after
-        t = n * 0.01
-        moving = hm.update((0.3 * u + speed * t * u + rng.normal(0.0, 0.003, 3)).tolist(), t)
-        assert moving, (t, hm.why)
-
-
-def test_a_wider_window_settles_a_moving_hand_mutant():
-    """The window 2.5 onset distances wide instead of half of one: a hand at 5 cm/s is read as
-    still 0.4 s after it is acquired, which the property above forbids."""
+def _mutant_trigger(old: str, new: str):
+    """reactask.core.trigger with ``old`` (found once) replaced by ``new``."""
     import sys
     import types
 
     import reactask.core.trigger as T
 
     src = inspect.getsource(T)
-    assert src.count("near = 0.5 * p.onset_distance") == 1
+    assert src.count(old) == 1, old
     mod = types.ModuleType("reactask.core._mutant_trigger")
     mod.__package__ = "reactask.core"
     sys.modules[mod.__name__] = mod
     try:
-        exec(compile(src.replace("near = 0.5 * p.onset_distance", "near = 2.5 * p.onset_distance"),
-                     "<mutant trigger>", "exec"), mod.__dict__)
+        exec(compile(src.replace(old, new), "<mutant trigger>", "exec"), mod.__dict__)
     finally:
         del sys.modules[mod.__name__]
-    hm = mod.HumanMotion(TriggerParams())
-    assert not all(hm.update([0.05 * n * 0.01, 0.0, 0.0], n * 0.01) for n in range(301))
+    return mod
+
+
+def _ramp_settles(hm, speed: float, yaw: float, dz: float, seed: int):
+    """A hand acquired at 0.3 m and moving at ``speed`` for 3 s, 3 mm of noise: the first time
+    it is read as still (None: never)."""
+    rng = np.random.default_rng(seed)
+    u = np.array([math.cos(yaw), math.sin(yaw), dz])
+    u /= np.linalg.norm(u)
+    for n in range(301):
+        t = n * 0.01
+        if not hm.update((0.3 * u + speed * t * u + rng.normal(0.0, 0.003, 3)).tolist(), t):
+            return t, hm.why
+    return None
+
+
+def _swing_settles(hm, amp: float, freq: float, direction, phase: float, seed: int):
+    """A hand swinging ``amp`` either way at ``freq`` for 4 s, 3 mm of noise, 100 Hz: the first
+    time it is read as still (None: never)."""
+    rng = np.random.default_rng(seed)
+    d = np.asarray(direction, float)
+    d /= np.linalg.norm(d)
+    base = np.array([0.3, 0.1, 1.0])
+    for n in range(400):
+        t = n * 0.01
+        pos = base + d * amp * math.sin(2.0 * math.pi * freq * t + phase) \
+            + rng.normal(0.0, 0.003, 3)
+        if not hm.update(pos.tolist(), t):
+            return t, hm.why
+    return None
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.floats(0.04, 2.0), st.floats(-math.pi, math.pi), st.floats(-1.0, 1.0),
+       st.integers(0, 2**31 - 1))
+def test_a_hand_moving_faster_than_the_window_is_never_settled_by_it(speed, yaw, dz, seed):
+    """A hand moving at 4 cm/s or more, any way, with 3 mm of noise: once seen moving it stays
+    moving for 3 s (the window settles a hand only if a line through its poses is slower than
+    speed_off, 2.5 cm/s, by twice its standard error)."""
+    assert _ramp_settles(HumanMotion(TriggerParams()), speed, yaw, dz, seed) is None
+
+
+def test_the_window_without_its_line_settles_a_hand_at_4_cm_s_mutant():
+    """CI, 2026-12-20: with the window's distance test alone, this hand at 4 cm/s was read as
+    still 1.89 s in (its two ends' noise beat the 1 cm); the line through its poses is not
+    fooled (paper-notes N27)."""
+    assert _ramp_settles(HumanMotion(TriggerParams()), 0.04, 0.0, 0.0, 7122) is None
+    mod = _mutant_trigger("and self._fit_still(p, t - ref[1])", "and True")
+    assert _ramp_settles(mod.HumanMotion(TriggerParams()), 0.04, 0.0, 0.0, 7122) is not None
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.floats(0.02, 0.05), st.floats(0.7, 3.0),
+       st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1)).filter(
+           lambda v: math.hypot(*v) > 0.1),
+       st.floats(0.0, 2.0 * math.pi), st.integers(0, 2**31 - 1))
+def test_a_hand_swinging_back_and_forth_is_never_settled(amp, freq, direction, phase, seed):
+    """A hand swinging 2-5 cm either way (more than onset_distance) at 0.7-3 Hz, any direction,
+    3 mm of noise: moving on every tick of 4 s. At each turn it stays within the window for up
+    to half a second, and a line through the turn is flat; the parabola's acceleration is not."""
+    assert _swing_settles(HumanMotion(TriggerParams()), amp, freq, direction, phase, seed) is None
+
+
+def test_the_window_without_its_parabola_settles_a_swinging_hand_mutant():
+    """The acceleration test removed: a hand swinging 3 cm either way at 0.7 Hz (13 cm/s at its
+    fastest) is read as still at a turn, for three of six noise draws."""
+    assert all(_swing_settles(HumanMotion(TriggerParams()), 0.03, 0.7, (1, 0, 0), 0.0, s) is None
+               for s in range(6))
+    mod = _mutant_trigger(" and slope + 0.5 * span * math.sqrt(acc2) < p.speed_off)", ")")
+    assert sum(_swing_settles(mod.HumanMotion(TriggerParams()), 0.03, 0.7, (1, 0, 0), 0.0, s)
+               is not None for s in range(6)) >= 2
+
+
+def test_a_wider_window_settles_a_swinging_hand_mutant():
+    """The window 2.5 onset distances wide instead of half of one: it holds a hand swinging 2 cm
+    either way at 0.7 Hz for whole swings, through which a line is flat and a parabola a poor
+    fit, and the hand is read as still within 1.5 s (the property above forbids it)."""
+    mod = _mutant_trigger("near = 0.5 * p.onset_distance", "near = 2.5 * p.onset_distance")
+    assert _swing_settles(mod.HumanMotion(TriggerParams()), 0.02, 0.7, (1, 0, 0), 0.0, 0) \
+        is not None
 
 
 def test_hand_that_stops_settles_and_unknown_is_moving():

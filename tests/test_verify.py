@@ -274,15 +274,32 @@ def test_packing_deadlocks_need_the_person_to_linger():
     assert not _deadlocks(verify(spec, interventions=1, linger=False))
 
 
-def test_the_redo_rule_is_what_ends_the_out_of_order_waits_mutant(monkeypatch):
-    """With the engine's redo rule (_unblock) removed, the out-of-order redo after a moved part
-    deadlocks (N16's measurement before the rule): the verifier does model the rule."""
+def test_the_redo_rules_are_what_end_the_out_of_order_waits_mutant(monkeypatch):
+    """With the engine's two redo rules removed (_unblock at a stall, N22; _awaited_again as a
+    robot chooses its next subtask, N29), the out-of-order redo after a moved part deadlocks
+    (N16's measurement before them); either rule alone ends it: the verifier models both."""
     spec = find_task("packing")
-    with_rule = len(_deadlocks(verify(spec, interventions=1, linger=False)))
+    assert not _deadlocks(verify(spec, interventions=1, linger=False))
     monkeypatch.setattr(V._Verifier, "unblock", lambda self, D: [])
+    assert not _deadlocks(verify(spec, interventions=1, linger=False))
+    monkeypatch.setattr(V._Verifier, "awaited_again", lambda self, D, k, nxt: None)
     without = _deadlocks(verify(spec, interventions=1, linger=False))
-    assert with_rule == 0 and len(without) >= 1
+    assert len(without) >= 1
     assert any("H moves c1 away" in e for d in without for e in d.trace)
+
+
+def test_a_finished_step_a_partner_holds_for_is_done_again_first_mutant(monkeypatch):
+    """N29 in the verifier: at two interventions packing has fewer deadlocks with the rule (3,
+    2026-12-20) than without it (5); those it ends are a robot that, after a redo, went on to a
+    later subtask while its partner held a manipulation for one it had done."""
+    spec = find_task("packing")
+    with_rule = _deadlocks(verify(spec, interventions=2))
+    monkeypatch.setattr(V._Verifier, "awaited_again", lambda self, D, k, nxt: None)
+    without = _deadlocks(verify(spec, interventions=2))
+    assert len(with_rule) < len(without)
+    went_on = [d for d in without if any("leave -> S4 approach" in e for e in d.trace[-3:])]
+    assert went_on and not [d for d in with_rule
+                            if any("leave -> S4 approach" in e for e in d.trace[-3:])]
 
 
 def _engine_blocked(task: str, episode: int):
@@ -461,3 +478,21 @@ def test_a_push_asked_again_for_a_block_beyond_it_chatters_mutant(monkeypatch):
     # ... and the verifier, without the rule, no longer sees the cycle
     monkeypatch.setattr(V._Verifier, "redo_from", lambda self, D, x, n: n)
     assert not _deadlocks(verify(spec, interventions=1))
+
+
+def test_a_redo_chain_runs_down_the_sequence_in_the_engine():
+    """Kinematic Monte-Carlo, packing draw 70 (seed 0): a person moves the packed c1 out. A1
+    places it again and touches c2 again for A2's fix; A2, leaving that fix, does S2 again
+    (A1 holds c2 "until A2 touches c2") instead of going on to S4, whose press waits for A1 at
+    home, and the holds run down the sequence: the task completes (N29)."""
+    kind, completed, blocked = _engine_blocked("packing", 70)
+    assert kind == "move_away" and completed and blocked is None
+
+
+def test_a_redo_chain_blocks_without_the_rule_mutant(monkeypatch):
+    """Engine._awaited_again removed: the same draw ends blocked, each arm holding a
+    manipulation for the other (A1 at S2's, A2 at S4's), as on 2026-12-20 before the rule."""
+    monkeypatch.setattr(Engine, "_awaited_again", lambda self, k, rs, nxt, ctx: None)
+    kind, completed, blocked = _engine_blocked("packing", 70)
+    assert not completed and blocked is not None
+    assert {w[1] for w in blocked} == {"S2 manipulate", "S4 manipulate"}

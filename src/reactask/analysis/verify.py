@@ -32,7 +32,7 @@ After every event the robots' logic is settled exactly as ``Engine._progress`` d
 whose completion already holds are passed within one step), and after a person moved, every robot
 goes through ``Engine._cut_point`` (Ω_H of the spec's ``reaction`` matrix, f1..f4, N3/N5/N22's
 exceptions). The phase logic, Eq. (8)'s choice of the next subtask (``_choose``, ``_pending``,
-``_silenced`` with N17's ``_beyond``), ``_awaited`` and ``_engaged`` are transcriptions of the
+``_silenced`` with N17's ``_beyond``), ``_awaited``, ``_awaited_again`` and ``_engaged`` are transcriptions of the
 engine's, function for function; the collaboration vectors are the spec's own expressions
 (:mod:`reactask.core.expr`), evaluated on the abstract state:
 
@@ -751,6 +751,35 @@ class _Verifier:
                     best = n
         return best
 
+    def awaited_again(self, D: _Dyn, k: int, nxt: int | None) -> int | None:
+        """Engine._awaited_again: a finished subtask before ``nxt`` that a partner's held
+        manipulation waits for again (the wait would end with the robot at its contact point)
+        is done again first, once per wait (N29)."""
+        rs = D.R[k]
+        rob = self.S.robots[k]
+        for m, other in enumerate(D.R):
+            if m == k or other.between or other.j != 2 or not other.waiting:
+                continue
+            t = self.S.robots[m].subs[other.i - 1].terms[1]
+            if t is None or not t.fn(D, m):
+                continue
+            wait = (m, other.activated.get(other.i), other.between, other.j)
+            for n in sorted({n for x, n in t.refs if x == k}, reverse=True):
+                if n not in rs.completed or (nxt is not None and n >= nxt):
+                    continue
+                if (wait, k, n) in D.redone and not self.undone(D, k, n):
+                    continue
+                was = D.rloc[k]
+                D.rloc[k] = rob.subs[n - 1].key
+                try:
+                    held = t.fn(D, m)
+                finally:
+                    D.rloc[k] = was
+                if not held:
+                    D.redone.add((wait, k, n))
+                    return n
+        return None
+
     def engaged(self, D: _Dyn, k: int, s: _Sub) -> bool:
         """Engine._engaged: this subtask is in a collaboration now."""
         rs = D.R[k]
@@ -803,6 +832,12 @@ class _Verifier:
                     later = self.awaited(D, k, nxt)
                     if later is not None:
                         nxt = later
+                if rs.redo is None:
+                    again = self.awaited_again(D, k, nxt)
+                    if again is not None:
+                        nxt = rs.redo = self.redo_from(D, k, again)
+                        rs.completed.discard(again)
+                        rs.completed.discard(nxt)
                 home = rob.home if c == 0 else rob.subs[c - 1].home
                 if nxt is None:
                     return self._decide(D, k, False, "done", -1 - home, done=True)
@@ -991,6 +1026,8 @@ class _Verifier:
         if (j == 3 and rs.j == 2 and not robot_far and not s.grasps and t is not None
                 and t.fn(D, k) and not (D.hkey >= 0 and D.hkey in S.hnear[s.key])):
             j = 2
+        # (Engine._leave_forbidden's grasp case, N28 item 4, needs a hand by the object but not
+        # on it: a place this abstraction does not have, where a hand is on an object or away.)
         rs.withdraw = (j == 1 and f[1] == 0)
         if rs.withdraw and i not in rs.grasp and s.grasps:
             rs.grasp[i] = START

@@ -67,6 +67,10 @@ RETREAT_RISE = 0.05
 ARM_TAU = 0.1  # s: the averaging of tracked arm points (Engine._arm)
 # m: a held object that may not be let go where it is, with nobody in the cell, is lowered onto
 # the surface under it if that is at most this far down (N28), to this gap above it
+# m: a palm this close to an object's box is on it (may hold it), not only near it (f3 reads
+# ``tolerances.contact``, 6 cm, for a noisy hand anywhere by the object). A grasping hand's palm
+# point is at the object or within a finger's width of it.
+HAND_ON = 0.02
 SET_DOWN_MAX = 0.3
 SET_DOWN_GAP = 0.002
 
@@ -669,16 +673,16 @@ class Engine:
                 return d._replace(waiting=True, target=here, reason="zone")
         return d
 
-    def _hands_on(self, o: int, ctx: Ctx) -> list[bool]:
+    def _hands_on(self, o: int, ctx: Ctx, within: float | None = None) -> list[bool]:
         """Per tracked person (``_people`` order): their hand touches object row ``o``, within
-        ``tolerances.contact`` of its box."""
+        ``within`` (default ``tolerances.contact``) of its box."""
         P = ctx.P
         p = P[o]
         if p is FAR_AWAY:
             return [False] * len(self._people_rows)
         q = ctx.Q[o] if ctx.Q is not None else None
         size = self._sizes[o]
-        c = self._tol.contact
+        c = self._tol.contact if within is None else within
         return [box_distance(P[h], p, q, size) <= c for h in self._people_rows]
 
     def _hand_on(self, o: int, ctx: Ctx) -> bool:
@@ -1013,14 +1017,7 @@ class Engine:
             f = environmental_features(pending, robot_far, humans_far, i, i)
         diag = self._matrix.diag(f)
         j = self._matrix.phase(f)
-        if (j == 3 and rs.j == 2 and self.options.separation and self.options.collaboration
-                and not robot_far
-                and not st.grasps and st.rbar[1] is not None and st.rbar[1](ctx)
-                and not self._palm_at(st.engage(ctx), ctx)):
-            # Ω_H^3 leaves for a hand by the object (f3 = 0), but this press or hold is one its
-            # r̄^{i2} holds and the hand has not taken it over (no palm where the finger is, the
-            # finger still on it): leaving would begin a phase against the spec (N22). (A hand
-            # on an object in the gripper is a take-over, P-(b): that leave stands.)
+        if j == 3 and self._leave_forbidden(rs, st, ctx, robot_far):
             j = 2
         rs.withdraw = (j == 1 and f[1] == 0)
         if rs.withdraw and i not in rs.grasp:
@@ -1036,6 +1033,29 @@ class Engine:
         rs.first_entry.setdefault((i, j), t)
         rs.cut = Cut(rank, i, j)
         return ModeSwitch(cr.name, t, Mode.AM, "cut-point", f, diag, i, j, i_star)
+
+    def _leave_forbidden(self, rs: RobotState, st: CompiledSubtask, ctx: Ctx,
+                         robot_far: bool) -> bool:
+        """Ω_H^3 leaves for a hand by the object (f3 = 0), but the manipulation this robot
+        stands at is one its r̄^{i2} still holds: leaving would begin a phase against the spec.
+
+        A press or hold (no grasp) is left only when the hand has taken it over: a palm where
+        the finger is (N22). A grasp is left when a hand holds the object with the gripper
+        (A-(a), P-(b): the person has priority, the leave stands), but not when the object is
+        at this subtask's target and no palm is on it (within :data:`HAND_ON` of its box), only
+        near it (within ``tolerances.contact``, f3): packing draw 78, a person took c1 where A1
+        held it at its target, put it back and let go, and A1's leave left it unheld for 2 s.
+        The robot keeps its hold; a person who then takes the object pulls it out of the pads,
+        and the gripper yields to the pull (:meth:`_yields`) as to any other (paper-notes N28,
+        item 4).
+        """
+        if not (rs.j == 2 and self.options.separation and self.options.collaboration
+                and not robot_far and st.rbar[1] is not None and st.rbar[1](ctx)):
+            return False
+        if st.grasps:
+            return (math.dist(ctx.P[st.obj], st.target_now(ctx)) <= self._tol.target
+                    and not any(self._hands_on(st.obj, ctx, HAND_ON)))
+        return not self._palm_at(st.engage(ctx), ctx)
 
     def _carried_together(self, m: int, oc: Cut, obj: int) -> bool:
         """Robot ``m``'s cut-point ``oc`` manipulates object row ``obj`` too: two arms that carry
@@ -1085,6 +1105,46 @@ class Engine:
                 if x == k and n > nxt and n not in rs.completed and (best is None or n < best):
                     best = n
         return best
+
+    def _awaited_again(self, k: int, rs: RobotState, nxt: int | None, ctx: Ctx) -> int | None:
+        """A finished subtask of robot ``k`` before ``nxt`` (Eq. 8's choice; None: done) that a
+        partner's held manipulation waits for again: the partner stands in AM at its manipulate,
+        its r̄^{i2} holds, and would not if ``k`` stood at that subtask's contact point. The
+        latest such subtask, once per wait (as :meth:`_unblock` redoes one, but when ``k``
+        chooses, not after the cell has stalled, and only where the redo ends the wait).
+
+        Packing draw 70: a person moved the packed c1 out; A1 placed it again and, for A2's
+        fix of c1 ("until A1 touches c2"), touched c2 again, whose r̄ ("until A2 touches c2")
+        then waited on A2's S2, finished long before. A2, choosing by Eq. (8), went on to S4,
+        whose press waits for A1 at home: each held a manipulation for the other, `blocked`.
+        Doing S2 again first lets the chain of holds run down the sequence in the order its
+        conditions allow (paper-notes N29).
+        """
+        cr = self.model.robots[k]
+        s = self.state
+        for m, (cm, other) in enumerate(zip(self.model.robots, s.robots)):
+            if (m == k or other.between or other.j != 2 or other.mode is not Mode.AM
+                    or not other.waiting):
+                continue
+            ost = cm.subtasks[other.i - 1]
+            fn = ost.rbar[1]
+            if fn is None or not fn(ctx):
+                continue
+            wait = (m, other.activated.get(other.i), other.between, other.j)
+            for n in sorted({n for x, n in ost.rbar_refs[1] if x == k}, reverse=True):
+                if n not in rs.completed or (nxt is not None and n >= nxt):
+                    continue
+                if (wait, k, n) in s.redone and not self._undone(k, n, ctx):
+                    continue
+                point = cr.subtasks[n - 1].engage(ctx)
+                if point is FAR_AWAY or not all(math.isfinite(v) for v in point):
+                    continue
+                P = list(ctx.P)
+                P[k] = tuple(point)
+                if not fn(Ctx(P, ctx.Q, ctx.E)):
+                    s.redone.add((wait, k, n))
+                    return n
+        return None
 
     def _engaged(self, k: int, cr: CompiledRobot, rs: RobotState, st: CompiledSubtask,
                  ctx: Ctx) -> bool:
@@ -1245,6 +1305,12 @@ class Engine:
                     later = self._awaited(k, rs, nxt, ctx)
                     if later is not None:
                         nxt = later
+                if rs.redo is None and self.options.separation and self.options.collaboration:
+                    again = self._awaited_again(k, rs, nxt, ctx)
+                    if again is not None:
+                        nxt = rs.redo = self._redo_from(k, again, ctx)
+                        rs.completed.discard(again)
+                        rs.completed.discard(nxt)
                 home = cr.home if c == 0 else cr.subtasks[c - 1].home
                 if nxt is None:
                     rs.grip = False

@@ -68,7 +68,7 @@ class HumanMotion:
     """
 
     __slots__ = ("p", "est", "moving", "last_fast", "speed", "recent", "anchor", "why",
-                 "since", "armed")
+                 "since", "armed", "fit")
 
     def __init__(self, params: TriggerParams) -> None:
         self.p = params
@@ -81,6 +81,9 @@ class HumanMotion:
         self.why = "absent"
         # the three-pose mean the hand has stayed near, and since when (None: no pose yet)
         self.since: tuple[tuple[float, float, float], float] | None = None
+        # running sums for least-squares fits through the poses since then (t from its time, x
+        # from its mean): n, Σt, Σt², Σt³, Σt⁴, then per axis Σx, Σtx, Σt²x, Σx² (x, y, z each)
+        self.fit = [0.0] * 17
         self.armed = True  # the speed estimate may make the hand moving
 
     def _forget(self) -> None:
@@ -88,7 +91,67 @@ class HumanMotion:
         self.recent = []
         self.anchor = None
         self.since = None
+        self.fit = [0.0] * 17
         self.armed = True
+
+    def _fit_still(self, p: TriggerParams, span: float) -> bool:
+        """Is the hand still, read from lines through its poses of the last ``span`` seconds?
+
+        The window's distance test alone let noise settle a hand moving at 3-4 cm/s: its two
+        ends are single three-pose means (1.7 mm of noise per axis on 3 mm poses). The
+        least-squares slope through every pose of the window has a tenth of that noise at 100 Hz,
+        and the hand is still only if that slope plus twice its standard error (from the
+        residuals, so a noisier or sparser tracker waits longer) is below ``speed_off``.
+
+        A hand that turns back stays within the window for half a second at its turning point
+        (3 cm either way at 0.5 Hz, 9 cm/s at its fastest), and a line through the turn is flat.
+        A parabola through the same poses sees the turn: the speed at the window's ends, the
+        slope plus half the span times the fitted acceleration, must be below ``speed_off`` too.
+        (Below ``speed_on`` let one swing in 300 of 2 cm at 0.7 Hz through; ``speed_off`` costs
+        a still hand 0.03 s of median settle, 0.11 s at the 90th percentile, 3 mm of noise.)
+        Too few poses, or a NaN: moving.
+        """
+        f = self.fit
+        n, st, stt, s3, s4 = f[0], f[1], f[2], f[3], f[4]
+        if n < 5.0:
+            return False
+        ctt = stt - st * st / n
+        # the parabola: t² with its projection on 1 and t removed (Gram-Schmidt on the sums)
+        ct2 = s3 - st * stt / n  # Σ (t - t̄) t²
+        q = s4 - stt * stt / n - ct2 * ct2 / ctt if ctt > 1e-12 else 0.0
+        if not (ctt > 1e-12 and q > 1e-18):
+            return False
+        slope2 = 0.0
+        acc2 = 0.0
+        rss = 0.0
+        for k in range(3):
+            sx, stx, st2x, sxx = f[5 + k], f[8 + k], f[11 + k], f[14 + k]
+            cx = stx - st * sx / n  # Σ (t - t̄) x
+            b = cx / ctt
+            c2x = st2x - stt * sx / n - ct2 * b  # Σ (t² residual) x
+            c = c2x / q
+            slope2 += b * b
+            acc2 += 4.0 * c * c
+            rss += sxx - sx * sx / n - b * cx - c * c2x
+        slope = math.sqrt(slope2)
+        se = math.sqrt(max(rss, 0.0) / (3.0 * (n - 3.0)) / ctt)
+        return (slope + 2.0 * se < p.speed_off
+                and slope + 0.5 * span * math.sqrt(acc2) < p.speed_off)  # NaN: False
+
+    def _fit_add(self, pos, origin, dt: float) -> None:
+        f = self.fit
+        t2 = dt * dt
+        f[0] += 1.0
+        f[1] += dt
+        f[2] += t2
+        f[3] += t2 * dt
+        f[4] += t2 * t2
+        for k in range(3):
+            x = pos[k] - origin[k]
+            f[5 + k] += x
+            f[8 + k] += dt * x
+            f[11 + k] += t2 * x
+            f[14 + k] += x * x
 
     def absent(self) -> bool:
         self._forget()
@@ -120,6 +183,8 @@ class HumanMotion:
             self.speed = 0.0
             self.anchor = None
             self.since = (tuple(pos), t)
+            self.fit = [0.0] * 17
+            self.fit[0] = 1.0
             self.armed = True
             self.why = "acquired"
             return True
@@ -132,8 +197,11 @@ class HumanMotion:
                 sum(q[2] for q in rec) / n)
         near = 0.5 * p.onset_distance
         ref = self.since
+        fit = self.fit
         if ref is None or not math.dist(mean, ref[0]) <= near:  # NaN: never near
             self.since = ref = (mean, t)
+            fit[:] = [0.0] * 17
+        self._fit_add(pos, ref[0], t - ref[1])
         if v < p.speed_off:
             self.armed = True
         if v > p.speed_on and self.armed:
@@ -142,7 +210,8 @@ class HumanMotion:
             self.why = "moving"
         if v >= p.speed_off:
             self.last_fast = t
-        if self.moving and (t - self.last_fast >= p.settle or t - ref[1] >= p.settle):
+        if self.moving and (t - self.last_fast >= p.settle
+                            or (t - ref[1] >= p.settle and self._fit_still(p, t - ref[1]))):
             self.moving = False
             if t - self.last_fast >= p.settle:
                 # The fast average, not the last pose: it has a quarter of a pose's noise.
@@ -159,6 +228,8 @@ class HumanMotion:
                 self.last_fast = t
                 self.anchor = None
                 self.since = (mean, t)
+                self.fit = [0.0] * 17
+                self._fit_add(pos, mean, 0.0)
                 self.armed = True
                 self.why = "onset"
         return self.moving
