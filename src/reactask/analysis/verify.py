@@ -734,16 +734,20 @@ class _Verifier:
             prev = p
         return None
 
-    def awaited(self, D: _Dyn, k: int, nxt: int) -> int | None:
-        """Engine._awaited: a later subtask a partner's held manipulation waits on comes first."""
-        rs = D.R[k]
-        best = None
+    def held_waits(self, D: _Dyn, k: int):
+        """Engine._held_waits: (m, state, r̄^{i2}) of the partners holding a manipulation."""
         for m, other in enumerate(D.R):
             if m == k or other.between or other.j != 2 or not other.waiting:
                 continue
             t = self.S.robots[m].subs[other.i - 1].terms[1]
-            if t is None or not t.fn(D, m):
-                continue
+            if t is not None and t.fn(D, m):
+                yield m, other, t
+
+    def awaited(self, D: _Dyn, k: int, nxt: int) -> int | None:
+        """Engine._awaited: a later subtask a partner's held manipulation waits on comes first."""
+        rs = D.R[k]
+        best = None
+        for m, other, t in self.held_waits(D, k):
             if (k, nxt) in t.refs:
                 return None
             for x, n in t.refs:
@@ -757,12 +761,7 @@ class _Verifier:
         is done again first, once per wait (N29)."""
         rs = D.R[k]
         rob = self.S.robots[k]
-        for m, other in enumerate(D.R):
-            if m == k or other.between or other.j != 2 or not other.waiting:
-                continue
-            t = self.S.robots[m].subs[other.i - 1].terms[1]
-            if t is None or not t.fn(D, m):
-                continue
+        for m, other, t in self.held_waits(D, k):
             wait = (m, other.activated.get(other.i), other.between, other.j)
             for n in sorted({n for x, n in t.refs if x == k}, reverse=True):
                 if n not in rs.completed or (nxt is not None and n >= nxt):

@@ -1083,6 +1083,18 @@ class Engine:
         return any(ctx.P[h] is not FAR_AWAY and math.dist(ctx.P[h], point) <= c
                    for h in self.model.human_idx)
 
+    def _held_waits(self, k: int, ctx: Ctx):
+        """(m, state, subtask, r̄^{i2}) of every other robot that stands in AM at a manipulate,
+        waiting, with its r̄^{i2} holding: a manipulation held for a partner's step."""
+        for m, (cm, other) in enumerate(zip(self.model.robots, self.state.robots)):
+            if (m == k or other.between or other.j != 2 or other.mode is not Mode.AM
+                    or not other.waiting):
+                continue
+            ost = cm.subtasks[other.i - 1]
+            fn = ost.rbar[1]
+            if fn is not None and fn(ctx):
+                yield m, other, ost, fn
+
     def _awaited(self, k: int, rs: RobotState, nxt: int, ctx: Ctx) -> int | None:
         """A later subtask of robot ``k`` than ``nxt`` that a partner's manipulation waits on
         now (its held r̄^{i2} refers to it: a hold or a press it cannot leave) and ``k`` has not
@@ -1090,14 +1102,7 @@ class Engine:
         that very partner (N22: an order the conditions allow). A partner waiting in an approach
         is not served first: nothing holds it there."""
         best = None
-        for m, (cm, other) in enumerate(zip(self.model.robots, self.state.robots)):
-            if (m == k or other.between or other.j != 2 or other.mode is not Mode.AM
-                    or not other.waiting):
-                continue
-            ost = cm.subtasks[other.i - 1]
-            fn = ost.rbar[1]
-            if fn is None or not fn(ctx):
-                continue
+        for m, other, ost, fn in self._held_waits(k, ctx):
             refs = ost.rbar_refs[1]
             if (k, nxt) in refs:
                 return None  # the re-opened subtask is itself what the partner waits for
@@ -1122,14 +1127,7 @@ class Engine:
         """
         cr = self.model.robots[k]
         s = self.state
-        for m, (cm, other) in enumerate(zip(self.model.robots, s.robots)):
-            if (m == k or other.between or other.j != 2 or other.mode is not Mode.AM
-                    or not other.waiting):
-                continue
-            ost = cm.subtasks[other.i - 1]
-            fn = ost.rbar[1]
-            if fn is None or not fn(ctx):
-                continue
+        for m, other, ost, fn in self._held_waits(k, ctx):
             wait = (m, other.activated.get(other.i), other.between, other.j)
             for n in sorted({n for x, n in ost.rbar_refs[1] if x == k}, reverse=True):
                 if n not in rs.completed or (nxt is not None and n >= nxt):
