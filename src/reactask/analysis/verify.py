@@ -32,9 +32,9 @@ After every event the robots' logic is settled exactly as ``Engine._progress`` d
 whose completion already holds are passed within one step), and after a person moved, every robot
 goes through ``Engine._cut_point`` (Ω_H of the spec's ``reaction`` matrix, f1..f4, N3/N5/N22's
 exceptions). The phase logic, Eq. (8)'s choice of the next subtask (``_choose``, ``_pending``,
-``_silenced`` with N17's ``_beyond``), ``_awaited``, ``_awaited_again`` and ``_engaged`` are transcriptions of the
-engine's, function for function; the collaboration vectors are the spec's own expressions
-(:mod:`reactask.core.expr`), evaluated on the abstract state:
+``_silenced`` with N17's ``_beyond``), ``_awaited``, ``_awaited_again`` and ``_engaged`` are
+transcriptions of the engine's, function for function; the collaboration vectors are the spec's
+own expressions (:mod:`reactask.core.expr`), evaluated on the abstract state:
 
 * ``at_target(R.i)``: the object of R's subtask i is at that subtask's target (subtasks whose
   targets coincide within ``tolerances.target``, a place and a fix of the same part, share it;

@@ -65,12 +65,12 @@ DRAG_SETTLE = 0.05
 # to go its way (reason "retreat")
 RETREAT_RISE = 0.05
 ARM_TAU = 0.1  # s: the averaging of tracked arm points (Engine._arm)
-# m: a held object that may not be let go where it is, with nobody in the cell, is lowered onto
-# the surface under it if that is at most this far down (N28), to this gap above it
 # m: a palm this close to an object's box is on it (may hold it), not only near it (f3 reads
 # ``tolerances.contact``, 6 cm, for a noisy hand anywhere by the object). A grasping hand's palm
 # point is at the object or within a finger's width of it.
 HAND_ON = 0.02
+# m: a held object that may not be let go where it is, with nobody in the cell, is lowered onto
+# the surface under it if that is at most this far down (N28), to this gap above it
 SET_DOWN_MAX = 0.3
 SET_DOWN_GAP = 0.002
 

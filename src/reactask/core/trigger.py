@@ -94,8 +94,8 @@ class HumanMotion:
         self.fit = [0.0] * 17
         self.armed = True
 
-    def _fit_still(self, p: TriggerParams, span: float) -> bool:
-        """Is the hand still, read from lines through its poses of the last ``span`` seconds?
+    def _fit_still(self, p: TriggerParams, span: float) -> bool:  # span: the window, s
+        """Is the hand still, read from a line and a parabola through the window's poses?
 
         The window's distance test alone let noise settle a hand moving at 3-4 cm/s: its two
         ends are single three-pose means (1.7 mm of noise per axis on 3 mm poses). The
