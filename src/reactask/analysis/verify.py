@@ -1484,7 +1484,8 @@ class _Verifier:
         else:
             robots = tuple(S.rnames[m] for m in sorted(G.nodes)
                            if not D.R[m].done or any(G.has_edge(x, m) for x in G.nodes))
-        how = ("the engine's stall finds no redo (Engine._unblock): the task is blocked"
+        how = ("no redo of the engine's ends it (Engine._awaited_again as a robot chooses, "
+               "Engine._unblock at the stall): the task is blocked"
                if status == "blocked" else
                "no robot can move, and the engine sees no stall (a wait it does not read as "
                "one): it waits for ever")
