@@ -15,7 +15,6 @@
 from __future__ import annotations
 
 import functools
-import inspect
 import itertools
 import math
 
@@ -588,21 +587,9 @@ def test_a_settled_hand_stays_still_while_the_estimate_decays_and_onset_still_se
 
 def _mutant_trigger(old: str, new: str):
     """reactask.core.trigger with ``old`` (found once) replaced by ``new``."""
-    import sys
-    import types
+    from test_failsafe_mutants import _exec
 
-    import reactask.core.trigger as T
-
-    src = inspect.getsource(T)
-    assert src.count(old) == 1, old
-    mod = types.ModuleType("reactask.core._mutant_trigger")
-    mod.__package__ = "reactask.core"
-    sys.modules[mod.__name__] = mod
-    try:
-        exec(compile(src.replace(old, new), "<mutant trigger>", "exec"), mod.__dict__)
-    finally:
-        del sys.modules[mod.__name__]
-    return mod
+    return _exec("trigger", [(old, new)])
 
 
 def _ramp_settles(hm, speed: float, yaw: float, dz: float, seed: int):

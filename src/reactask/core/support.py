@@ -71,21 +71,10 @@ class SupportModel:
         for st in self._targets.get(o, ()):
             if math.dist(p, st.target_now(ctx)) <= self._near:
                 return True
-        sx, sy, sz = self._size[o]
-        bottom = p[2] - sz / 2
-        for top, x0, x1, y0, y1 in self._surfaces:
-            if (abs(bottom - top) <= REST_GAP and x0 - sx / 2 < p[0] < x1 + sx / 2
-                    and y0 - sy / 2 < p[1] < y1 + sy / 2):
-                return True
-        for q, size in self._size.items():
-            if q == o:
-                continue
-            r = P[q]
-            if (abs(bottom - (r[2] + size[2] / 2)) <= REST_GAP
-                    and abs(p[0] - r[0]) < (sx + size[0]) / 2
-                    and abs(p[1] - r[1]) < (sy + size[1]) / 2):
-                return True
-        return False
+        # resting: the highest surface under it (up to REST_GAP above its bottom) is at most
+        # REST_GAP below it
+        h = self.drop(o, ctx)
+        return h is not None and h <= REST_GAP
 
     def drop(self, o: int, ctx: Any) -> float | None:
         """How far object row ``o``'s bottom is above the highest surface under it — the

@@ -91,7 +91,6 @@ class HumanMotion:
         self.recent = []
         self.anchor = None
         self.since = None
-        self.fit = [0.0] * 17
         self.armed = True
 
     def _fit_still(self, p: TriggerParams, span: float) -> bool:  # span: the window, s
@@ -138,6 +137,13 @@ class HumanMotion:
         return (slope + 2.0 * se < p.speed_off
                 and slope + 0.5 * span * math.sqrt(acc2) < p.speed_off)  # NaN: False
 
+    def _restart(self, origin, t: float, pos) -> tuple[tuple[float, float, float], float]:
+        """The window starts again at ``origin`` (a three-pose mean) at ``t``, with ``pos``."""
+        since = self.since = (tuple(origin), t)
+        self.fit = [0.0] * 17
+        self._fit_add(pos, origin, 0.0)
+        return since
+
     def _fit_add(self, pos, origin, dt: float) -> None:
         f = self.fit
         t2 = dt * dt
@@ -182,9 +188,7 @@ class HumanMotion:
             self.last_fast = t
             self.speed = 0.0
             self.anchor = None
-            self.since = (tuple(pos), t)
-            self.fit = [0.0] * 17
-            self.fit[0] = 1.0
+            self._restart(pos, t, pos)
             self.armed = True
             self.why = "acquired"
             return True
@@ -197,11 +201,10 @@ class HumanMotion:
                 sum(q[2] for q in rec) / n)
         near = 0.5 * p.onset_distance
         ref = self.since
-        fit = self.fit
         if ref is None or not math.dist(mean, ref[0]) <= near:  # NaN: never near
-            self.since = ref = (mean, t)
-            fit[:] = [0.0] * 17
-        self._fit_add(pos, ref[0], t - ref[1])
+            ref = self._restart(mean, t, pos)
+        else:
+            self._fit_add(pos, ref[0], t - ref[1])
         if v < p.speed_off:
             self.armed = True
         if v > p.speed_on and self.armed:
@@ -227,9 +230,7 @@ class HumanMotion:
                 self.moving = True
                 self.last_fast = t
                 self.anchor = None
-                self.since = (mean, t)
-                self.fit = [0.0] * 17
-                self._fit_add(pos, mean, 0.0)
+                self._restart(mean, t, pos)
                 self.armed = True
                 self.why = "onset"
         return self.moving
