@@ -607,7 +607,9 @@ def _ramp_settles(hm, speed: float, yaw: float, dz: float, seed: int):
 
 def _swing_settles(hm, amp: float, freq: float, direction, phase: float, seed: int):
     """A hand swinging ``amp`` either way at ``freq`` for 4 s, 3 mm of noise, 100 Hz: the first
-    time it is read as still (None: never)."""
+    time the window reads it as still (None: never). (The speed estimate alone may settle a hand
+    acquired at a turn, 0.4 s after it appears, as it did before N27; the onset distance then
+    sees the swing. A settle by the window leaves the estimate disarmed.)"""
     rng = np.random.default_rng(seed)
     d = np.asarray(direction, float)
     d /= np.linalg.norm(d)
@@ -616,7 +618,7 @@ def _swing_settles(hm, amp: float, freq: float, direction, phase: float, seed: i
         t = n * 0.01
         pos = base + d * amp * math.sin(2.0 * math.pi * freq * t + phase) \
             + rng.normal(0.0, 0.003, 3)
-        if not hm.update(pos.tolist(), t):
+        if not hm.update(pos.tolist(), t) and not hm.armed:
             return t, hm.why
     return None
 
