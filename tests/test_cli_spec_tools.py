@@ -111,19 +111,34 @@ def test_graph_draws_a_shipped_task(tmp_path):
     assert "place YL on the bar" in svg.read_text()
     d = json.loads(cli("graph", "assembly", "--json").stdout)
     into_gate = [e for e in d["edges"] if e["target"] == "A2.start"]
-    assert {e["source"] for e in into_gate} == {"A1.2.manipulate", "A1.2.leave"}
+    # A1's block placed, A1 home, or A1 at the bar's hold (the end of its S3 approach, N30)
+    assert {e["source"] for e in into_gate} == {"A1.2.manipulate", "A1.2.leave",
+                                                 "A1.3.approach"}
     text = cli("graph", "packing")
     assert text.returncode == 0 and "A2.start until at_target(A1.1)" in text.stdout
     assert cli("graph", "stacking", "--out", str(tmp_path / "g.txt")).returncode == 2
 
 
 def test_the_report_lists_what_verify_finds(tmp_path):
+    from reactask.specs.registry import TASKS_DIR
+
     out = tmp_path / "rep"
     p = cli("report", "--out", str(out), "--cases", "A-a", "--episodes", "0")
     assert p.returncode == 0, p.stderr
     page = (out / "index.html").read_text()
     assert "graph-assembly.svg" in page
-    # (paper-notes N26: the cycle a block moved beyond A2's push leaves)
+    # (N26's cycle, a block moved beyond A2's push while A1 holds the bar, is gone with N30's
+    # gate; with the gate as the paper prints it the report names it)
+    assert "no deadlock" in page and "waits on:" not in page
+    shipped = (TASKS_DIR / "assembly.yaml").read_text()
+    gate = '"(at_target(A1.2) and at_home(A1.2)) or near(A1, bar.hold)"'
+    assert gate in shipped
+    cell = tmp_path / "printed.yaml"
+    cell.write_text(shipped.replace(gate, '"at_target(A1.2) and at_home(A1.2)"')
+                    .replace("name: assembly", "name: printed"))
+    p = cli("report", "--out", str(out), "--task", str(cell), "--episodes", "0")
+    assert p.returncode == 0, p.stderr
+    page = (out / "index.html").read_text()
     assert "1 finding" in page and "waits on: A1 S3 manipulate: until at_target(A2.2)" in page
 
 

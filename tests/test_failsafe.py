@@ -455,3 +455,64 @@ def test_no_am_decision_on_doubtful_input_over_random_streams(task):
 def test_no_am_decision_on_doubtful_input_over_thousands_of_streams(task):
     """The same over 2000 streams a task."""
     check_streams(examples=2000, tasks=(task,))
+
+
+# -- the array reading of the rows, for large cells ---------------------------------------------
+
+_ODD = st.sampled_from([math.nan, math.inf, -math.inf, 7.0, -7.0])
+
+
+@settings(max_examples=300, deadline=None)
+@given(data=st.data(), n=st.integers(1, 40), with_q=st.booleans(), with_valid=st.booleans(),
+       with_stamps=st.booleans())
+def test_the_array_rows_read_as_the_list_rows(data, n, with_q, with_valid, with_stamps):
+    """row_faults_arrays (numpy, for cells of more than ARRAY_ROWS rows) gives the same rows,
+    reasons and order as row_faults over random rows with NaN, ±inf, out-of-bounds points, bad
+    quaternions, invalid flags and stamps that are late, unknown or stale."""
+    from reactask.core.presence import row_faults, row_faults_arrays
+
+    bounds = ((-1.0, -1.0, -0.5), (1.0, 1.0, 1.5))
+    coord = st.one_of(st.floats(-1.2, 1.2), _ODD)
+    P = np.array(data.draw(st.lists(st.tuples(coord, coord, coord), min_size=n, max_size=n)),
+                 dtype=float)
+    Q = valid = stamps = None
+    if with_q:
+        qs = data.draw(st.lists(st.one_of(
+            st.just((1.0, 0.0, 0.0, 0.0)), st.tuples(*[st.floats(-1.1, 1.1)] * 4),
+            st.tuples(_ODD, st.just(0.0), st.just(0.0), st.just(0.0))), min_size=n, max_size=n))
+        Q = np.array(qs, dtype=float)
+    if with_valid:
+        valid = np.array(data.draw(st.lists(st.booleans(), min_size=n, max_size=n)), dtype=bool)
+    t = 5.0
+    if with_stamps:
+        stamps = np.array(data.draw(st.lists(st.one_of(st.floats(4.0, 5.2), _ODD),
+                                             min_size=n, max_size=n)), dtype=float)
+    humans = range(min(1, n), min(3, n))
+    want = row_faults(P.tolist(), None if valid is None else valid.tolist(),
+                      None if Q is None else Q.tolist(),
+                      None if stamps is None else stamps.tolist(), t, bounds, humans, 0.2)
+    got = row_faults_arrays(P, valid, Q, stamps, t, bounds, humans, 0.2)
+    assert list(got.items()) == list(want.items())
+
+
+def test_a_large_cell_reads_its_rows_through_the_arrays(monkeypatch):
+    """Above ARRAY_ROWS rows the engine reads the rows with numpy: a NaN pose of one of 2 000
+    objects makes the subtask that needs it wait, as in a small cell."""
+    from reactask.core import engine as engine_mod
+    from reactask.core.presence import ARRAY_ROWS
+
+    objects = tuple(ObjectSpec(f"B{i}", (0.3 + 0.0001 * i, 0.1, 0.02)) for i in range(2000))
+    spec = TaskSpec(name="big", robots=(RobotSpec("A1", home=(0.0, 0.0, 0.3), subtasks=(
+        SubtaskSpec("B0", target=(0.1, 0.1, 0.02)),)),), objects=objects)
+    assert len(objects) > ARRAY_ROWS
+    used = []
+    real = engine_mod.row_faults_arrays
+    monkeypatch.setattr(engine_mod, "row_faults_arrays",
+                        lambda *a: used.append(1) or real(*a))
+    eng = Engine(spec)
+    poses = {"A1": (0.0, 0.0, 0.3)}
+    poses.update({o.name: o.position for o in objects})
+    t = clear_start(eng, poses)
+    poses["B0"] = (NAN, NAN, NAN)
+    tick = eng.step(eng.observation(round(t + DT, 9), poses))
+    assert used and tick.decisions[0].waiting

@@ -91,6 +91,7 @@ def mutant_engine(module: str, old: str, new: str) -> type:
     engine = _exec("engine", [(old, new)] if module == "engine" else [])
     engine.HumanJudge = presence.HumanJudge
     engine.row_faults = presence.row_faults
+    engine.row_faults_arrays = presence.row_faults_arrays
 
     class Isolated(engine.Engine):
         """The rule under test alone: without the physical safety of N22, which stops a robot

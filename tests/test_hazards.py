@@ -567,9 +567,10 @@ def _feed(steps) -> HazardMonitor:
     return mon
 
 
-# A2's start condition: start: {until: "at_target(A1.2) and at_home(A1.2)"}, so it holds A2
-# (r̄^{03} true) until YL is at A1's subtask-2 target, [-0.10, 0, 0.0065] in the bar's frame
-# (the bar laid at its target [0, 0, 0.01]: YL at [-0.10, 0, 0.0165]), and A1 is home.
+# A2's start condition: start: {until: "(at_target(A1.2) and at_home(A1.2)) or near(A1,
+# bar.hold)"}, so it holds A2 (r̄^{03} true) until YL is at A1's subtask-2 target, [-0.10, 0,
+# 0.0065] in the bar's frame (the bar laid at its target [0, 0, 0.01]: YL at [-0.10, 0, 0.0165]),
+# and A1 is home (or A1 holds the bar, N30).
 YL_PLACED = {**_ASM_OBJECTS, "bar": (0.0, 0.0, 0.01), "YL": (-0.10, 0.0, 0.0165)}
 # The engine's start gate is (subtask 0, leave, waiting); A2 then begins subtask 1's approach.
 A1_LEAVING = _dec("A1", 2, Phase.LEAVE)

@@ -37,6 +37,12 @@ PHYSICS_DIFFERS: dict = {
     # to the gripper and waited for A1's gripper to rise from O5's side, [0 1 0 0] -> 3. Seeing
     # the MuJoCo arm's own capsules, the hand reaches O5 with A1 still there, as in the paper:
     # [0 0 0 0] -> 3.)
+    # A-(c)'s A2: the paper redoes the push (next subtask 2). In physics the person, going
+    # round the arms with YR in hand, stops 9 cm beside the bar (the robots resume: a still
+    # hand) and sets YR down where the bar, moved since by A2, lies 4 cm away; a press along
+    # the bar cannot bring it there (N30), so A2 places YR again first, then pushes it.
+    ("A-c", 1): {"agent": "A2", "subtask": 3, "features": [1, 0, 1, 1], "cut_phase": 1,
+                 "next_subtask": 1},
 }
 
 
@@ -144,6 +150,23 @@ def test_a_still_hand_beside_a_carried_block_and_a_hand_on_the_bar_in_physics(mo
     r = run_episode(spec, sc, world=MujocoWorld(spec, sc), engine=engine_for(spec, "method"),
                     max_time=90)
     assert r.success, r.failure
+
+
+@pytest.mark.parametrize("name", ["yr-off-held", "yl-off-sideways"])
+def test_a_block_set_down_off_the_bar_is_placed_again_in_physics(name):
+    """N30 in physics: YR set down beside the bar while A1 holds it (A2 places it again under
+    A1's hold), YL set down beside the bar (A1 places it again before its push): both complete
+    strictly."""
+    from pathlib import Path
+
+    spec = find_task("assembly")
+    sc = find_scenario(Path(__file__).parent / "scenarios" / f"{name}.yaml")
+    r = run_episode(spec, sc, world=MujocoWorld(spec, sc), max_time=120)
+    assert r.success, (r.failure, r.hazards)
+    who = "A2" if name == "yr-off-held" else "A1"
+    again = [s for s in r.segments(who) if s.subtask == (1 if who == "A2" else 2)
+             and s.phase == "manipulate" and s.mode == "AM"]
+    assert len(again) >= 2  # the placement, and once more
 
 
 def test_assembly_and_packing_complete_in_physics():

@@ -471,6 +471,42 @@ def test_segment_and_box_by_hand():
     assert not segment_hits_aabb((0.0, 0.9, 0.5), (0.4, 1.3, 0.5), lo, hi)
 
 
+def test_push_reaches_by_hand():
+    """N30: YL's push presses along +x (handle at -x), tolerance 1 cm."""
+    from reactask.core.geometry import push_reaches
+
+    axis, tol = (0.038, 0.0, 0.0), 0.01
+    at = (-0.10, 0.0, 0.0165)
+    assert push_reaches(at, (-0.03, 0.0, 0.0165), axis, tol)  # ahead on the line
+    assert push_reaches(at, (-0.03, 0.009, 0.0165), axis, tol)  # 9 mm to the side
+    assert not push_reaches(at, (-0.03, 0.011, 0.0165), axis, tol)  # 11 mm: no press does it
+    assert push_reaches(at, (-0.109, 0.0, 0.0165), axis, tol)  # 9 mm behind: already there
+    assert not push_reaches(at, (-0.111, 0.0, 0.0165), axis, tol)  # 11 mm behind: a pull
+    # 8 mm behind and 8 mm aside: 11.3 mm from the nearest point ahead (the block itself)
+    assert not push_reaches(at, (-0.108, 0.008, 0.0165), axis, tol)
+    # draw 75: YL set down at y = 0.118, the push's target on the bar (y = 0)
+    assert not push_reaches((-0.043, 0.118, 0.0165), (-0.03, 0.0, 0.0165), axis, tol)
+    # a turned block (axis along y) and a handle at the centre (no axis: says nothing)
+    assert push_reaches((0.0, 0.0, 0.0), (0.0, 0.2, 0.0), (0.0, 0.5, 0.0), tol)
+    assert push_reaches((0.0, 0.0, 0.0), (0.3, 0.3, 0.0), (0.0, 0.0, 0.0), tol)
+
+
+@settings(max_examples=300, deadline=None)
+@given(ox=st.floats(-0.5, 0.5), oy=st.floats(-0.5, 0.5), gx=st.floats(-0.5, 0.5),
+       gy=st.floats(-0.5, 0.5), angle=st.floats(0.0, 2 * math.pi), tol=st.floats(0.001, 0.05))
+def test_push_reaches_is_the_closest_point_ahead_on_the_line(ox, oy, gx, gy, angle, tol):
+    """Against a search along the ray: reachable iff some obj + s·axis (s ≥ 0) is within tol
+    of the goal (away from the boundary, where the search's step decides)."""
+    from reactask.core.geometry import push_reaches
+
+    axis = (math.cos(angle), math.sin(angle), 0.0)
+    best = min(math.hypot(ox + s * axis[0] - gx, oy + s * axis[1] - gy)
+               for s in np.linspace(0.0, 1.5, 3001))
+    if abs(best - tol) < 1e-3:
+        return
+    assert push_reaches((ox, oy, 0.0), (gx, gy, 0.3), axis, tol) == (best <= tol)
+
+
 def _zoned_spec(zone=((0.18, -1.0, -0.1), (1.0, 1.0, 1.5))):
     from reactask.core import ObjectSpec, RobotSpec, SubtaskSpec, TaskSpec
 

@@ -26,6 +26,38 @@ def compress(result, agent):
     return out
 
 
+def _assembly_printed_gate():
+    """The shipped assembly with A2's start gate as the paper prints it (r̄_2^0 of Sec. V.A.2:
+    A1's block on the bar and A1 home), before paper-notes N30."""
+    from reactask.core import CollabTerm
+
+    spec = find_task("assembly")
+    a1, a2 = spec.robots
+    return replace(spec, robots=(a1, replace(a2, start=CollabTerm(
+        "at_target(A1.2) and at_home(A1.2)", until=True))))
+
+
+def _test_scenario(name: str):
+    """A scenario of tests/scenarios/ by file name."""
+    from pathlib import Path
+
+    return find_scenario(Path(__file__).parent / "scenarios" / f"{name}.yaml")
+
+
+def _completes_with_a_redo(name: str, robot: str, after: tuple, redo: int) -> list:
+    """Run the assembly scenario ``name``: it succeeds, ``robot`` does subtask ``redo`` again
+    right after its phase ``after`` (approach, manipulate, leave), and its sequence ends in its
+    order. Returns the run."""
+    r = run_episode(find_task("assembly"), _test_scenario(name), max_time=90)
+    assert r.success, r.failure
+    line = compress(r, robot)
+    k = line.index(after)
+    assert line[k + 1:k + 4] == [(redo, "approach"), (redo, "manipulate"), (redo, "leave")], line
+    n = len(next(rb for rb in find_task("assembly").robots if rb.name == robot).subtasks)
+    assert line[-3:] == full(n)[-3:]
+    return r
+
+
 def full(n):
     return [(i, p) for i in range(1, n + 1) for p in ("approach", "manipulate", "leave")]
 
@@ -249,11 +281,59 @@ def test_a_start_gate_that_closes_again_blocks_the_robot_mutant():
         for rs in engine.state.robots:
             rs.gate_passed = False
 
+    # (with the shipped gate the latch is not needed here: it opens again once A1 holds the
+    # bar, N30; the gate as the paper prints it shows what the latch is for)
     sc = find_scenario(Path(__file__).parent / "scenarios" / "yr-before-start.yaml")
-    eng = Engine(find_task("assembly"))
-    r = run_episode(find_task("assembly"), sc, engine=eng, max_time=60, on_step=forget)
+    spec = _assembly_printed_gate()
+    eng = Engine(spec)
+    r = run_episode(spec, sc, engine=eng, max_time=60, on_step=forget)
     assert not r.completed
     assert eng.state.blocked is not None and "A2" in {b[0] for b in eng.state.blocked}
+
+
+def test_yr_lifted_off_the_bar_while_a1_holds_it_is_placed_again_and_the_task_completes():
+    """N30 (kinematic Monte-Carlo, assembly draw 4): a person sets YR down beside the bar while
+    A1 holds the bar for A2's push. A2 places YR again (a push cannot bring it back, N26) while
+    A1 keeps holding, pushes it, and the task completes in its order; A1 never lets go of the
+    bar for it."""
+    r = _completes_with_a_redo("yr-off-held", "A2", (3, "approach"), 1)
+    assert [p for p in compress(r, "A1") if p[0] == 3] == [(3, "approach"), (3, "manipulate"),
+                                                          (3, "leave")]
+
+
+def test_yr_lifted_off_the_bar_blocks_with_the_printed_start_gate_mutant():
+    """The start gate as the paper prints it (r̄_2^0 = A1's block on the bar and A1 home): the
+    placement waits for A1 at home, A1 holds the bar for the push: blocked on both waits."""
+    from reactask.core import Engine
+
+    spec = _assembly_printed_gate()
+    sc = _test_scenario("yr-off-held")
+    eng = Engine(spec)
+    r = run_episode(spec, sc, engine=eng, max_time=60)
+    assert not r.completed and eng.state.blocked is not None
+    assert {(b[0], b[1]) for b in eng.state.blocked} == {("A1", "S3 manipulate"),
+                                                       ("A2", "before S4")}
+
+
+def test_yl_set_down_beside_the_bar_is_placed_again_before_its_push():
+    """N30 (kinematic Monte-Carlo, assembly draw 75): a person sets YL down 12 cm beside the
+    bar, near the push's target along the bar. A push presses only along the bar: A1 places YL
+    again first, then pushes it, and the task completes in its order."""
+    _completes_with_a_redo("yl-off-sideways", "A1", (5, "leave"), 2)
+
+
+def test_yl_set_down_beside_the_bar_chatters_at_its_push_without_the_axis_mutant(monkeypatch):
+    """push_reaches taken out of Engine._beyond (the distance alone, as before N30): A1 goes
+    for the push and goes between approach and manipulate at the block until the time runs
+    out."""
+    from reactask.core import engine as engine_mod
+
+    monkeypatch.setattr(engine_mod, "push_reaches", lambda *a: True)
+    sc = _test_scenario("yl-off-sideways")
+    r = run_episode(find_task("assembly"), sc, max_time=60)
+    assert not r.completed
+    pushes = [s for s in r.segments("A1") if s.subtask == 4 and s.phase == "manipulate"]
+    assert len(pushes) > 20
 
 
 def test_p_c_a2_waits_in_hm_while_a1_works_for_it():

@@ -121,11 +121,14 @@ def test_assembly_edges_are_those_of_its_collaboration_vectors(graphs):
     assert [ln.robot for ln in g.lanes] == ["A1", "A2"]
     assert [len(ln.subtasks) for ln in g.lanes] == [5, 3]
     assert g.node("A1.2.manipulate").label == "S2 place YL on the bar"
-    # A2's start gate waits on A1.2: its block placed (manipulate) and A1 home (leave)
+    # A2's start gate waits on A1.2: its block placed (manipulate) and A1 home (leave), or on
+    # A1 at the bar's hold, where its S3 approach ends (N30)
     start = g.edges_into("A2.start")
     assert {(e.source, e.predicates) for e in start} == {
-        ("A1.2.manipulate", ("at_target(A1.2)",)), ("A1.2.leave", ("at_home(A1.2)",))}
-    assert {(e.text, e.mode) for e in start} == {("at_target(A1.2) and at_home(A1.2)", "until")}
+        ("A1.2.manipulate", ("at_target(A1.2)",)), ("A1.2.leave", ("at_home(A1.2)",)),
+        ("A1.3.approach", ("near(A1, bar.hold)",))}
+    assert {(e.text, e.mode) for e in start} == {
+        ("(at_target(A1.2) and at_home(A1.2)) or near(A1, bar.hold)", "until")}
     # A1.5's approach waits on A2 holding the bar's right end: contact during A2.3 manipulate
     assert [(e.source, e.predicates) for e in g.edges_into("A1.5.approach")] == [
         ("A2.3.manipulate", ("c(A2, 3)",))]
@@ -137,6 +140,7 @@ def test_assembly_edges_are_those_of_its_collaboration_vectors(graphs):
         ("A2.3.manipulate", "A1.5.approach", ("c(A2, 3)",)),
         ("A1.2.manipulate", "A2.start", ("at_target(A1.2)",)),
         ("A1.2.leave", "A2.start", ("at_home(A1.2)",)),
+        ("A1.3.approach", "A2.start", ("near(A1, bar.hold)",)),  # the approach engaging it
         ("A1.3.approach", "A2.1.leave", ("near(A1, A1.3)",)),  # near(R, R.i): its approach
         ("A1.3.manipulate", "A2.1.leave", ("at_target(A1.3)",)),
         ("A1.5.manipulate", "A2.3.approach", ("c(A1, 5)",)),
@@ -166,7 +170,10 @@ def test_packing_edges(graphs):
 @pytest.mark.parametrize("name", SHIPPED)
 def test_edges_join_different_robots_and_match_the_compiled_references(graphs, name):
     """Every edge joins two robots, and the subtasks the edges read are exactly those the
-    compiled model says each r̄ refers to (rbar_refs, start_refs), less the robot's own."""
+    compiled model says each r̄ refers to (rbar_refs, start_refs), less the robot's own, and
+    those of a ``near``/``far`` of an object's point (assembly's start gate, "near(A1,
+    bar.hold)": the approach that engages it is drawn; the redo rule asks only for a subtask
+    the condition names, paper-notes N30)."""
     spec = find_task(name)
     g = graphs[name]
     model = TaskModel(spec)
@@ -185,6 +192,10 @@ def test_edges_join_different_robots_and_match_the_compiled_references(graphs, n
     got: dict[str, set[tuple[str, int]]] = {}
     for e in g.edges:
         src = g.node(e.source)
+        if all(p.startswith(("near(", "far(")) and "." in p and not p.split(",")[1].strip(
+                " )").split(".")[1].isdigit() for p in e.predicates):
+            expected.setdefault(e.target, set())
+            continue  # a point of an object, not a subtask: no reference
         got.setdefault(e.target, set()).add((src.robot, src.subtask))
     assert got == {t: s for t, s in expected.items() if s}
     assert {c.target for c in g.conditions} == set(expected)

@@ -37,11 +37,21 @@ def _waits(finding) -> set[str]:
 
 
 # N26: a person moves YR where A2's push cannot bring it back while A1 holds the bar for that
-# push. A2 places YR again first, and that placement's gate, the start condition ("A1's block
-# on the bar and A1 home"), never opens while A1 holds the bar: a cycle of the spec's own
-# conditions, which the engine names (`blocked`; the Monte-Carlo's assembly episodes 4 and 75,
-# seed 0). Before N26 the engine asked the push again, which chattered at the block.
+# push. A2 places YR again first, and that placement's gate, the start condition as the paper
+# prints it ("A1's block on the bar and A1 home"), never opens while A1 holds the bar: a cycle
+# of the spec's own conditions, which the engine names (`blocked`; the Monte-Carlo's assembly
+# episode 4, seed 0). Before N26 the engine asked the push again, which chattered at the block.
+# The shipped gate also opens while A1 holds the bar (N30); the cycle is the printed gate's.
 PUSH_BEYOND = {"A1 S3 manipulate", "A2 before S4 (the gate of S1)"}
+PRINTED_GATE = "at_target(A1.2) and at_home(A1.2)"  # r̄_2^0 of Sec. V.A.2
+
+
+def _assembly_as_printed() -> TaskSpec:
+    """The shipped assembly with A2's start gate as the paper prints it (before N30)."""
+    spec = find_task("assembly")
+    a1, a2 = spec.robots
+    return dataclasses.replace(spec, robots=(
+        a1, dataclasses.replace(a2, start=CollabTerm(PRINTED_GATE, until=True))))
 
 
 def _other_deadlocks(report):
@@ -178,8 +188,10 @@ def test_assembly_with_one_intervention_has_no_deadlock_since_a_given_up_leave_w
     the bar's subtask re-opened) gives S2 up with a leave. Held by its r̄ ("until A2 has
     finished S1") while A2's start gate waits for A1's YL, that leave was the deadlock this
     verifier found first (Monte-Carlo seed 0, episodes 32 and 35). A leave that gives its
-    subtask up waits on nobody: none is left at one intervention but N26's."""
-    dead = _deadlocks(verify(find_task("assembly"), interventions=1))
+    subtask up waits on nobody: none is left at one intervention (with the start gate as the
+    paper prints it, N26's cycle is, N30)."""
+    assert not _deadlocks(verify(find_task("assembly"), interventions=1))
+    dead = _deadlocks(verify(_assembly_as_printed(), interventions=1))
     assert [_waits(d) for d in dead] == [PUSH_BEYOND]
 
 
@@ -194,8 +206,8 @@ def test_a_given_up_leave_held_by_its_rbar_deadlocks_assembly_mutant(monkeypatch
     assert d.robots == ("A1", "A2")
     assert d.conditions == (
         "A1 S2 leave: until at_target(A2.1) and at_home(A2.1) (refers to A2.1)",
-        "A2 before S1 (the start gate): until at_target(A1.2) and at_home(A1.2) "
-        "(refers to A1.2)")
+        "A2 before S1 (the start gate): until (at_target(A1.2) and at_home(A1.2)) "
+        "or near(A1, bar.hold) (refers to A1.2)")
     assert len(d.trace) == 5 and d.trace[-1].startswith("H moves bar away")
     assert d.trace[-1].endswith("A1: S2 approach -> S2 leave")
     # every trace is the shortest: no other deadlock state is nearer the start
@@ -212,7 +224,7 @@ def test_assembly_with_two_interventions_has_no_deadlock_since_an_undone_redo_is
     redone it for A1. The redo is asked again (its object is off its target again); asked once
     per wait, as before, the second undo left A1 holding the bar for ever."""
     spec = find_task("assembly")
-    assert not _other_deadlocks(verify(spec, interventions=2))
+    assert not _deadlocks(verify(spec, interventions=2))
 
 
 def test_a_redo_asked_once_per_wait_deadlocks_a_second_undo_mutant(monkeypatch):
@@ -435,13 +447,31 @@ def test_the_verifier_is_deterministic_monotone_and_every_trace_replays_to_its_s
 def test_a_push_that_cannot_bring_its_block_back_is_redone_from_its_placement():
     """N26: the Monte-Carlo's assembly draw 4 (seed 0): a person moves YR 19 cm off the bar
     while A1 holds the bar for A2's push. The stall's redo starts from A2's placement of YR, not
-    the push (which cannot bring it back, N17), and the engine ends ``blocked`` on the cycle
-    the verifier names (PUSH_BEYOND), instead of pushing at the block until the time runs out."""
-    spec = find_task("assembly")
-    r, blocked, starts = _push_starts(spec)
+    the push (which cannot bring it back, N17). With the start gate as the paper prints it the
+    engine ends ``blocked`` on the cycle the verifier names (PUSH_BEYOND), instead of pushing
+    at the block until the time runs out."""
+    r, blocked, starts = _push_starts(_assembly_as_printed())
     assert not r.completed and blocked is not None
     assert {f"{a} {w}" for a, w, _ in blocked} == {"A1 S3 manipulate", "A2 before S4"}
     assert len(starts) == 1  # the push, and none against the moved block
+
+
+def test_a_placement_redone_while_the_partner_holds_the_bar_completes_with_the_shipped_gate():
+    """N30: the same draw with the shipped start gate ("... or A1 holds the bar"): A2 places
+    YR again while A1 holds the bar, pushes it once more, and the task completes, every phase
+    within the spec (no order violation)."""
+    r, blocked, starts = _push_starts(find_task("assembly"))
+    assert r.completed and blocked is None and r.success, r.failure
+    # the push, and again after the placement (which re-engages the block a time or two as
+    # the finger slides along it: measured 3 starts within 0.4 s), never at it for long
+    assert 2 <= len(starts) <= 5 and starts[-1] - starts[1] < 1.0, starts
+
+
+def test_the_printed_gate_has_a_cycle_the_shipped_one_has_not_up_to_two_interventions():
+    """N30: `reactask verify assembly` with the paper's r̄_2^0 finds N26's cycle at one
+    intervention; the shipped gate has no deadlock at one or two."""
+    assert _deadlocks(verify(_assembly_as_printed(), interventions=1))
+    assert not _deadlocks(verify(find_task("assembly"), interventions=2))
 
 
 def _push_starts(spec):
@@ -472,7 +502,7 @@ def _push_starts(spec):
 
 def test_a_push_asked_again_for_a_block_beyond_it_chatters_mutant(monkeypatch):
     monkeypatch.setattr(Engine, "_redo_from", lambda self, x, n, ctx: n)
-    spec = find_task("assembly")
+    spec = _assembly_as_printed()
     _, blocked, starts = _push_starts(spec)
     assert len(starts) > 20 and blocked is None  # approach <-> manipulate, nothing named
     # ... and the verifier, without the rule, no longer sees the cycle

@@ -100,7 +100,7 @@ from typing import Any, Callable
 import networkx as nx  # type: ignore[import-untyped]
 
 from ..core import expr as E
-from ..core.geometry import box_distance, in_aabb, segment_hits_aabb
+from ..core.geometry import box_distance, in_aabb, push_reaches, segment_hits_aabb
 from ..core.model import ENGAGE_HYSTERESIS, TaskModel, rotate
 from ..core.monitor import environmental_features
 from ..core.task import CollabTerm, Pattern, TaskSpec
@@ -229,6 +229,7 @@ class _Sub:
     label: str
     terms: tuple  # (_Term | None) * 3
     later_same: tuple[int, ...]  # later subtasks of the robot on the same object
+    axis: tuple = (0.0, 0.0, 0.0)  # a push's direction (contact point to centre, N30)
 
 
 @dataclass(frozen=True)
@@ -322,7 +323,8 @@ class _Static:
                               if r.subtasks[u - 1].object == s.object)
                 subs.append(_Sub(k, i, o, key, g, cr.subtasks[i - 1].target_key, home,
                                  s.pattern.grasps, s.pattern,
-                                 s.label or f"{s.pattern.value} {s.object}", tuple(terms), later))
+                                 s.label or f"{s.pattern.value} {s.object}", tuple(terms), later,
+                                 tuple(-v for v in cr.subtasks[i - 1].offset)))
             start = None if r.start is None else self._term(r.start, cr.start_refs)
             robots.append(_Robot(r.name, self._home(r.home), start, tuple(subs), r.zone))
         self.robots = tuple(robots)
@@ -688,6 +690,8 @@ class _Verifier:
         goal = S.opos(s.obj, self._at(D, s.obj, later.group))
         mine = S.opos(s.obj, self._at(D, s.obj, s.group))
         if p is None or goal is None or mine is None:
+            return True
+        if later.pattern is Pattern.PUSH and not push_reaches(p, goal, later.axis, S.tol.target):
             return True
         return math.dist(p, goal) > 1.5 * math.dist(mine, goal) + S.tol.target
 

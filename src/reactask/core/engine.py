@@ -14,15 +14,16 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from .geometry import box_distance, in_aabb, segment_distance, segment_hits_aabb
+from .geometry import (box_distance, in_aabb, push_reaches, segment_distance,
+                       segment_hits_aabb)
 from .model import (ENGAGE_HYSTERESIS, FAR_AWAY, CompiledRobot, CompiledSubtask, Ctx, TaskModel,
                     rotate)
 from .monitor import environmental_features, monitor_at
-from .presence import HumanJudge, HumanView, row_faults
+from .presence import ARRAY_ROWS, HumanJudge, HumanView, row_faults, row_faults_arrays
 from .ssm import (HANDOVER_SHARE, person_segments, protective_separation, robot_parts,
                   speed_limit)
 from .support import SupportModel
-from .task import TaskSpec
+from .task import Pattern, TaskSpec
 from .trigger import RateEstimator, contribution_trigger
 from .types import (Decision, Mode, ModeSwitch, Observation, ObservationError, Phase,
                     Presence, Tick, Vec3)
@@ -380,9 +381,13 @@ class Engine:
         s.ticks += 1
         P = obs.positions.tolist()
         Q = obs.orientations.tolist() if obs.orientations is not None else None
-        faults = row_faults(P, obs.valid.tolist() if obs.valid is not None else None, Q,
-                            obs.stamps.tolist() if obs.stamps is not None else None, t,
-                            m.bounds, self._human_rows, max_age)
+        if len(P) > ARRAY_ROWS:
+            faults = row_faults_arrays(obs.positions, obs.valid, obs.orientations, obs.stamps,
+                                       t, m.bounds, self._human_rows, max_age)
+        else:
+            faults = row_faults(P, obs.valid.tolist() if obs.valid is not None else None, Q,
+                                obs.stamps.tolist() if obs.stamps is not None else None, t,
+                                m.bounds, self._human_rows, max_age)
         hr = self._human_rows
         bad: set | frozenset = frozenset()
         if faults:
@@ -661,7 +666,9 @@ class Engine:
         here = tuple(x) if x is not FAR_AWAY else None
         # A target that is not a finite point could lie anywhere, a zone included (fail safe;
         # NaN compares false, so the box tests alone would let it through).
-        unknown = not all(math.isfinite(v) for v in d.target)
+        t = d.target
+        isfinite = math.isfinite
+        unknown = not (isfinite(t[0]) and isfinite(t[1]) and isfinite(t[2]))
         for m, lo, hi in self._zones:
             if m == k:
                 continue
@@ -1249,6 +1256,14 @@ class Engine:
         if later.grasps:
             return False
         goal = later.target_now(ctx)
+        if later.spec.pattern is Pattern.PUSH:
+            # N30: a push moves its object only forward along its axis; off that line (a block
+            # moved sideways off the bar) or past its target, the placement comes first.
+            axis = tuple(-v for v in later.offset)
+            if ctx.Q is not None:
+                axis = rotate(ctx.Q[later.obj], axis)
+            if not push_reaches(ctx.P[later.obj], goal, axis, self._tol.target):
+                return True
         reach = math.dist(st.target_now(ctx), goal)
         return math.dist(ctx.P[st.obj], goal) > 1.5 * reach + self._tol.target
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
-__all__ = ["box_distance", "segment_closest", "segment_distance"]
+__all__ = ["box_distance", "push_reaches", "segment_closest", "segment_distance"]
 
 
 def segment_closest(p1: Sequence[float], q1: Sequence[float], p2: Sequence[float],
@@ -76,12 +76,18 @@ def box_distance(p: Sequence[float], centre: Sequence[float], q: Sequence[float]
 
 def in_aabb(p: Sequence[float], lo: Sequence[float], hi: Sequence[float]) -> bool:
     """Point ``p`` inside (or on) the axis-aligned box [lo, hi]."""
-    return all(lo[a] <= p[a] <= hi[a] for a in range(3))
+    # unrolled: called for every robot's target and every zone, every tick
+    return (lo[0] <= p[0] <= hi[0] and lo[1] <= p[1] <= hi[1] and lo[2] <= p[2] <= hi[2])
 
 
 def segment_hits_aabb(p: Sequence[float], q: Sequence[float], lo: Sequence[float],
                       hi: Sequence[float]) -> bool:
     """The segment p-q passes through the axis-aligned box [lo, hi] (slab test)."""
+    # Both ends beyond the same face: the common case (an arm on its own side), decided
+    # before the divisions. NaN compares false and falls through to the slab test.
+    for a in range(3):
+        if (p[a] < lo[a] and q[a] < lo[a]) or (p[a] > hi[a] and q[a] > hi[a]):
+            return False
     t0, t1 = 0.0, 1.0
     for a in range(3):
         d = q[a] - p[a]
@@ -96,3 +102,24 @@ def segment_hits_aabb(p: Sequence[float], q: Sequence[float], lo: Sequence[float
         if t0 > t1:
             return False
     return True
+
+
+def push_reaches(obj: Sequence[float], goal: Sequence[float], axis: Sequence[float],
+                 tol: float) -> bool:
+    """Can a push bring an object at ``obj`` to ``goal`` (paper-notes N30)?
+
+    A finger pressing at a contact point moves the object only forward along ``axis`` (from the
+    contact point toward the object's centre), in the table plane: it neither pulls nor drags
+    sideways. The goal is reachable when some point ahead on that line, ``obj + s·axis`` with
+    s ≥ 0, is within ``tol`` of it (in the plane). An axis of (nearly) zero length says nothing:
+    reachable."""
+    nx, ny = axis[0], axis[1]
+    norm = math.hypot(nx, ny)
+    if norm < 1e-9:
+        return True
+    nx, ny = nx / norm, ny / norm
+    dx, dy = goal[0] - obj[0], goal[1] - obj[1]
+    along = dx * nx + dy * ny
+    side = dx * ny - dy * nx
+    behind = min(along, 0.0)
+    return side * side + behind * behind <= tol * tol

@@ -29,6 +29,8 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+import numpy as np
+
 from .task import TriggerParams
 from .trigger import HumanMotion
 from .types import Presence
@@ -121,6 +123,44 @@ def row_faults(P: list, valid: list | None, Q: list | None, stamps: list | None,
             if out is None:
                 out = {}
             out.setdefault(i, why)
+    return out or _NO_FAULTS
+
+
+# Rows above which :func:`row_faults_arrays` (numpy) is faster than :func:`row_faults` (a Python
+# loop over lists the engine needs anyway): measured ~6.6 ms against ~0.2 ms at 11 000 rows,
+# and slower below a few dozen.
+ARRAY_ROWS = 64
+
+
+def row_faults_arrays(P: np.ndarray, valid: np.ndarray | None, Q: np.ndarray | None,
+                      stamps: np.ndarray | None, t: float, bounds, human_rows: range,
+                      max_pose_age: float) -> dict[int, str]:
+    """:func:`row_faults` on the observation's arrays: the same rows with the same reasons, in
+    the same order (tests/test_failsafe.py holds the two equal over random rows)."""
+    (x0, y0, z0), (x1, y1, z1) = bounds
+    lo, hi = np.array((x0, y0, z0)), np.array((x1, y1, z1))
+    with np.errstate(invalid="ignore"):
+        # NaN compares false: out of bounds
+        oob = np.logical_not(np.all((P >= lo) & (P <= hi), axis=1))
+        taken = oob.copy()
+        if valid is not None:
+            taken |= ~np.asarray(valid, dtype=bool)
+        out: dict[int, str] = {int(i): ("out-of-bounds" if oob[i] else "invalid")
+                               for i in np.flatnonzero(taken)}
+        if Q is not None:
+            n2 = (Q * Q).sum(axis=1)
+            bad = ~((n2 >= (1.0 - QUAT_TOL) ** 2) & (n2 <= (1.0 + QUAT_TOL) ** 2))
+            for i in np.flatnonzero(bad & ~taken):
+                out[int(i)] = "bad-orientation"
+            taken |= bad
+        if stamps is not None:
+            st = np.asarray(stamps, dtype=float)
+            unknown = ~(st <= t) | ((st - st) != 0.0)
+            human = np.zeros(len(st), dtype=bool)
+            human[human_rows.start:human_rows.stop] = True
+            stale = ~unknown & (t - st > max_pose_age) & human
+            for i in np.flatnonzero((unknown | stale) & ~taken):
+                out[int(i)] = "stamp-unknown" if unknown[i] else "stale"
     return out or _NO_FAULTS
 
 

@@ -286,7 +286,9 @@ SUBTASK = Obj("subtask", "S^i_k: one engagement of the robot with one object (De
           required=True),
     Field("pattern", Str(enum=tuple(p.value for p in Pattern)),
           "How the robot manipulates it (Sec. V.A): `pick-and-place` and `hold` close the "
-          "gripper on it, `push` and `fix` do not.",
+          "gripper on it, `push` and `fix` do not. A `push` presses at its `handle` toward the "
+          "object's centre: it moves the object only forward along that line, so an object "
+          "off the line is placed again first by the robot's earlier pick-and-place of it.",
           default=_default(SubtaskSpec, "pattern")),
     Field("handle", Str(shows="handle name"), "The point of the object the gripper goes to: a "
           "name from the object's `handles`.", default_doc="the object's centre"),

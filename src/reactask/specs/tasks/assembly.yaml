@@ -18,6 +18,7 @@
 #                                                       (and YR is pushed: see S3 below)
 #   r̄_1^5 = [c(o_2^3) 0 0]                           -> approach until A2 has the bar's right end
 #   r̄_2^0 = [0 0 1(o_1^2 at target) ∧ 1(A1 home)]    -> start once A1's block is on the bar
+#                                                       (or while A1 holds the bar: see start)
 #   r̄_2^1 = [0 0 1(A1 at o_1^3) ∧ 1(o_1^3 at target)]-> S1 leave until A1 holds the bar
 #   r̄_2^3 = [c(o_1^5) 0 0]                           -> approach until A1 has the bar's left end
 # The blocks' targets are given in the bar's frame, so they stay met when the bar moves: placed
@@ -87,7 +88,12 @@ robots:
     base: [0.40, -0.30, 0.0]
     home: [0.25, -0.12, 0.30]
     speed: 0.3
-    start: {until: "at_target(A1.2) and at_home(A1.2)"}
+    # The paper's r̄_2^0 is "A1's block on the bar and A1 home". "or A1 holds the bar" also
+    # lets A2 place YR again while A1 holds the bar for A2's push (a person lifted YR off): as
+    # printed, that placement waited for A1 at home and A1's hold for the push, a cycle
+    # `reactask verify` finds (paper-notes N30). A1 is near the hold only from S3 on, which
+    # waits for A2's S1, so the nominal run is the paper's.
+    start: {until: "(at_target(A1.2) and at_home(A1.2)) or near(A1, bar.hold)"}
     subtasks:
       - object: YR
         pattern: pick-and-place
