@@ -174,6 +174,26 @@ def test_montecarlo_runs_the_methods_it_is_given():
     assert sorted(ran) == ["method", "no_trigger"]
 
 
+def test_montecarlo_table_shows_the_ssm_excess_of_its_json():
+    import os
+
+    env = dict(os.environ, COLUMNS="300")
+    args = [sys.executable, "-m", "reactask.cli.main", "montecarlo", "stacking", "-n", "3",
+            "-j", "1", "--methods", "no_trigger"]
+    d = json.loads(subprocess.run(args + ["--json"], capture_output=True, text=True,
+                                  timeout=300, check=True).stdout)
+    table = subprocess.run(args, capture_output=True, text=True, timeout=300, env=env,
+                           check=True).stdout
+    header = next(ln for ln in table.splitlines() if "method" in ln and "success" in ln)
+    assert "SSM excess s/ep." in header
+    row = next(ln for ln in table.splitlines() if ln.strip("│ ").startswith("no_trigger"))
+    cells = [c.strip() for c in row.split("│") if c.strip()]
+    cols = [c.strip() for c in header.replace("┃", "│").split("│") if c.strip()]
+    # never moving slower beside a person, no_trigger has an excess the table must show
+    assert d["no_trigger"]["ssm_violation_s"] > 0
+    assert cells[cols.index("SSM excess s/ep.")] == f"{d['no_trigger']['ssm_violation_s']:.2f}"
+
+
 def test_parse_methods():
     from reactask.eval.methods import MethodError, parse_methods
 

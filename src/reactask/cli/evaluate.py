@@ -30,63 +30,27 @@ from .common import (
 )
 
 
-@app.command(rich_help_panel="Evaluation")
-def montecarlo(
-    task: str = typer.Argument(..., help="A shipped task name or a spec file."),
-    episodes: int = typer.Option(100, "--episodes", "-n", help="Randomized episodes."),
-    seed: int = typer.Option(0, "--seed", help="Seed: episode e draws from (seed, e) only."),
-    world: World = world_option(),
-    workers: Optional[int] = typer.Option(None, "--workers", "-j",
-                                          help="Processes (default: one per core; 1 runs "
-                                               "inline). The result does not depend on it."),
-    max_time: float = typer.Option(120.0, help="Simulated seconds before an episode fails."),
-    methods: str = typer.Option(",".join(DEFAULT_METHODS), "--methods",
-                                help="Comma-separated, of: " + ", ".join(_METHODS) + "."),
-    json_: bool = json_option(),
-) -> None:
-    """Randomized human interventions against the method and its baselines.
+def print_montecarlo(data: dict[str, Any]) -> None:
+    """The tables of a Monte-Carlo result (``reactask montecarlo``, ``reactask campaign``):
+    rates and hazard totals per method, success by intervention kind, the method's failures."""
+    from ..eval.methods import METHODS
 
-    Take over, hand over, move away, add, hold, pass by; against the methods of --methods (the
-    method, the paper's as printed, stop-on-human, ssm, no r̄, Ω_H^1, no trigger)."""
-    from ..eval.methods import METHODS, MethodError, parse_methods
-    from ..eval.montecarlo import montecarlo as run_mc
-
-    try:
-        chosen = parse_methods(methods)
-    except MethodError as e:
-        raise UserError(str(e)) from None
-    if episodes < 1:
-        raise UserError(f"--episodes must be at least 1, got {episodes}")
-    if seed < 0:
-        raise UserError(f"--seed must be 0 or more, got {seed}")
-    if workers is not None and workers < 1:
-        raise UserError(f"--workers must be at least 1, got {workers}")
-    spec = find_task(task)  # an unknown task is a SpecError: exit 1
-    need_sim(world)
-    with progress_bar(f"Monte-Carlo {spec.name}", episodes, "episodes", json_=json_) as update:
-        try:
-            data = run_mc(task, episodes, seed, world=world.value, workers=workers,
-                          max_time=max_time, methods=chosen,
-                          progress=lambda done, total: update(completed=done))
-        except ValueError as e:  # e.g. a user's task on which no intervention can be drawn
-            raise UserError(str(e)) from None
-    if json_:
-        emit(data)
-        return
+    episodes = data["episodes"]
     t = Table("method", "success", "95% CI", "unsafe contacts (ep.)", "mid-air", "tugs",
-              "order", "min sep p5 m", "completed", "idle s", "cycle s", "stuck", "toppled",
-              title=f"{data['task']}: {episodes} randomized episodes, seed {seed}, "
-                    f"{world.value} world; success is strict (completed, no hazard)")
+              "order", "SSM excess s/ep.", "min sep p5 m", "completed", "idle s", "cycle s",
+              "stuck", "toppled",
+              title=f"{data['task']}: {episodes} randomized episodes, seed {data['seed']}, "
+                    f"{data['world']} world; success is strict (completed, no hazard)")
     for name in METHODS:
         m = data.get(name)
         if m is None:
             continue
         lo, hi = m["success_ci95"]
-        sep = m["min_separation_p05"]
+        sep, ssm = m["min_separation_p05"], m["ssm_violation_s"]
         t.add_row(name, f"{m['successes']}/{episodes}", f"{100 * lo:.0f}-{100 * hi:.0f}%",
                   f"{m['unsafe_contacts']} ({m['episodes_with_unsafe_contact']})",
                   str(m["midair_releases"]), str(m["tugs"]), str(m["order_violations"]),
-                  "-" if sep is None else f"{sep:.3f}",
+                  "-" if ssm is None else f"{ssm:.2f}", "-" if sep is None else f"{sep:.3f}",
                   f"{100 * m['completed_rate']:.0f}%",
                   "-" if m["mean_idle_s"] is None else f"{m['mean_idle_s']:.1f}",
                   "-" if m["mean_cycle_s"] is None else f"{m['mean_cycle_s']:.1f}",
@@ -109,6 +73,84 @@ def montecarlo(
                       highlight=False)
         if len(fails) > 10:
             out.print(f"  … and {len(fails) - 10} more")
+
+
+def check_runs(episodes: int, seed: int, workers: int | None) -> None:
+    """The Monte-Carlo's counts, as ``montecarlo`` and ``campaign`` take them."""
+    if episodes < 1:
+        raise UserError(f"--episodes must be at least 1, got {episodes}")
+    if seed < 0:
+        raise UserError(f"--seed must be 0 or more, got {seed}")
+    if workers is not None and workers < 1:
+        raise UserError(f"--workers must be at least 1, got {workers}")
+
+
+def _stored(store: Path, task: str | None) -> dict[str, Any]:
+    """A campaign store's Monte-Carlo result; ``task``, when given, must be the store's."""
+    from ..eval.campaign import CampaignError, load_result
+
+    try:
+        data = load_result(store)
+    except CampaignError as e:
+        raise UserError(str(e)) from None
+    if task is not None and task not in (data["task"], data["store"]["manifest"].get("task")):
+        raise UserError(f"{store} is a campaign of task {data['task']!r}, not {task!r}")
+    return data
+
+
+@app.command(rich_help_panel="Evaluation")
+def montecarlo(
+    task: Optional[str] = typer.Argument(None, help="A shipped task name or a spec file "
+                                         "(may be left out with --store)."),
+    episodes: int = typer.Option(100, "--episodes", "-n", help="Randomized episodes."),
+    seed: int = typer.Option(0, "--seed", help="Seed: episode e draws from (seed, e) only."),
+    world: World = world_option(),
+    workers: Optional[int] = typer.Option(None, "--workers", "-j",
+                                          help="Processes (default: one per core; 1 runs "
+                                               "inline). The result does not depend on it."),
+    max_time: float = typer.Option(120.0, help="Simulated seconds before an episode fails."),
+    methods: str = typer.Option(",".join(DEFAULT_METHODS), "--methods",
+                                help="Comma-separated, of: " + ", ".join(_METHODS) + "."),
+    store: Optional[Path] = typer.Option(
+        None, "--store", help="Read a campaign's store (`reactask campaign --out DIR`) "
+                              "instead of running episodes; the other options are the "
+                              "store's own."),
+    json_: bool = json_option(),
+) -> None:
+    """Randomized human interventions against the method and its baselines.
+
+    Take over, hand over, move away, add, hold, pass by; against the methods of --methods (the
+    method, the paper's as printed, stop-on-human, ssm, no r̄, Ω_H^1, no trigger)."""
+    from ..eval.methods import MethodError, parse_methods
+    from ..eval.montecarlo import montecarlo as run_mc
+
+    if store is not None:
+        data = _stored(store, task)
+        if json_:
+            emit(data)
+        else:
+            print_montecarlo(data)
+        return
+    if task is None:
+        raise UserError("give the TASK (a shipped task name or a spec file), or --store DIR")
+    try:
+        chosen = parse_methods(methods)
+    except MethodError as e:
+        raise UserError(str(e)) from None
+    check_runs(episodes, seed, workers)
+    spec = find_task(task)  # an unknown task is a SpecError: exit 1
+    need_sim(world)
+    with progress_bar(f"Monte-Carlo {spec.name}", episodes, "episodes", json_=json_) as update:
+        try:
+            data = run_mc(task, episodes, seed, world=world.value, workers=workers,
+                          max_time=max_time, methods=chosen,
+                          progress=lambda done, total: update(completed=done))
+        except ValueError as e:  # e.g. a user's task on which no intervention can be drawn
+            raise UserError(str(e)) from None
+    if json_:
+        emit(data)
+        return
+    print_montecarlo(data)
 
 
 @app.command(rich_help_panel="Evaluation")
@@ -142,6 +184,10 @@ def report(
     episodes: int = typer.Option(50, "--episodes", help="Monte-Carlo episodes per task and "
                                  "method (0 skips the comparison)."),
     seed: int = typer.Option(0, "--seed", help="Seed of the Monte-Carlo episodes."),
+    stores: Optional[list[Path]] = typer.Option(
+        None, "--store", help="A campaign's store (`reactask campaign --out DIR`) to take a "
+                              "task's Monte-Carlo comparison from instead of running it; may "
+                              "be repeated, one a task."),
     json_: bool = json_option("Print {index, figures, missing} as JSON."),
 ) -> None:
     """Write one HTML report (index.html and its PNG figures) to read in a browser.
@@ -218,7 +264,14 @@ def report(
             err.print(Text(f"warning: {missing[section]}", style="yellow"), highlight=False)
             return None
 
-    steps = len(specs) + len(scs) + 2 + (len(specs) if episodes else 0) + 1
+    stored: dict[str, Any] = {}
+    for st in stores or ():
+        data = _stored(st, None)
+        if data["task"] not in specs:
+            raise UserError(f"{st} is a campaign of task {data['task']!r}, which this report "
+                            f"is not on ({', '.join(specs)})")
+        stored[data["task"]] = data
+    steps = len(specs) + len(scs) + 2 + (len(specs) if episodes or stored else 0) + 1
     with progress_bar("report", steps, json_=json_) as update:
         graphs = {}
         for name, spec in specs.items():
@@ -252,10 +305,15 @@ def report(
                 "Tables II-IV and the ablations are the paper's cases on its shipped tasks")
             update(advance=2)
         mc: dict[str, Any] | None = {}
-        if not episodes:
+        if not episodes and not stored:
             missing["montecarlo"] = "--episodes 0"
             mc = None
-        for name in specs if episodes else ():
+        for name in specs if episodes or stored else ():
+            if name in stored or not episodes:
+                if name in stored:
+                    mc[name] = stored[name]  # type: ignore[index]
+                update(advance=1)
+                continue
             update(description=f"Monte-Carlo {name} ({episodes} episodes)")
             r = optional("montecarlo", "eval.montecarlo", "montecarlo", mc_task[name],
                          episodes, seed, world=world.value)

@@ -6,6 +6,7 @@ command for scripts; text otherwise. The commands live in one module per group
 from __future__ import annotations
 
 from . import commands  # noqa: F401 (registers every command on app)
+from . import campaign  # noqa: F401 (after commands: last in the Evaluation panel)
 from .app import app, main
 
 __all__ = ["app", "main"]

@@ -57,13 +57,17 @@ def _spec(task: str):
 
 
 def run_one(task: str, episode: int, seed: int, world: str = "kinematic",
-            methods: Sequence[str] = DEFAULT_METHODS, max_time: float = 120.0) -> dict:
-    """One episode: the drawn intervention and, per method, the outcome."""
+            methods: Sequence[str] = DEFAULT_METHODS, max_time: float = 120.0,
+            spec: Any = None) -> dict:
+    """One episode: the drawn intervention and, per method, the outcome. ``spec``: the task
+    already loaded (a campaign's worker runs the spec its driver hashed); by default ``task``
+    is loaded here, once a process."""
     from ..specs.scenario import scenario_from_data
     from .interventions import draw_intervention
     from .runner import run_episode
 
-    spec = _spec(task)
+    if spec is None:
+        spec = _spec(task)
     rng, world_seed = episode_seed(seed, episode)
     kind, data = draw_intervention(spec, rng)
     data = dict(data, name=f"mc-{seed}-{episode}-{kind}")
@@ -214,7 +218,15 @@ def montecarlo(task: str, episodes: int, seed: int, world: str = "kinematic",
                 if progress is not None:
                     progress(len(records), episodes)
     records.sort(key=lambda r: r["episode"])
-    result: dict[str, Any] = {"task": name, "episodes": episodes, "seed": seed, "world": world}
+    return result_of(name, seed, world, records, methods)
+
+
+def result_of(task_name: str, seed: int, world: str, records: list[dict],
+              methods: Sequence[str]) -> dict[str, Any]:
+    """The Monte-Carlo result of ``records`` (:func:`run_one`'s, in episode order): the
+    summary per method, the interventions drawn by kind, and the method's failures."""
+    result: dict[str, Any] = {"task": task_name, "episodes": len(records), "seed": seed,
+                              "world": world}
     result.update(summarize(records, methods))
     counts: dict[str, int] = {}
     for r in records:
