@@ -127,8 +127,8 @@ def row_faults(P: list, valid: list | None, Q: list | None, stamps: list | None,
 
 
 # Rows above which :func:`row_faults_arrays` (numpy) is faster than :func:`row_faults` (a Python
-# loop over lists the engine needs anyway): measured ~6.6 ms against ~0.2 ms at 11 000 rows,
-# and slower below a few dozen.
+# loop over lists the engine needs anyway), measured on positions alone: 3 µs against 17 at 8
+# rows, even at 64, 3.4 ms against 0.46 at 11 000.
 ARRAY_ROWS = 64
 
 
