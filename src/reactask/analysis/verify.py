@@ -229,7 +229,7 @@ class _Sub:
     label: str
     terms: tuple  # (_Term | None) * 3
     later_same: tuple[int, ...]  # later subtasks of the robot on the same object
-    axis: tuple = (0.0, 0.0, 0.0)  # a push's direction (contact point to centre, N30)
+    axis: tuple | None = None  # a push's direction (CompiledSubtask.push_axis, N30)
 
 
 @dataclass(frozen=True)
@@ -324,7 +324,7 @@ class _Static:
                 subs.append(_Sub(k, i, o, key, g, cr.subtasks[i - 1].target_key, home,
                                  s.pattern.grasps, s.pattern,
                                  s.label or f"{s.pattern.value} {s.object}", tuple(terms), later,
-                                 tuple(-v for v in cr.subtasks[i - 1].offset)))
+                                 cr.subtasks[i - 1].push_axis))
             start = None if r.start is None else self._term(r.start, cr.start_refs)
             robots.append(_Robot(r.name, self._home(r.home), start, tuple(subs), r.zone))
         self.robots = tuple(robots)
@@ -691,7 +691,7 @@ class _Verifier:
         mine = S.opos(s.obj, self._at(D, s.obj, s.group))
         if p is None or goal is None or mine is None:
             return True
-        if later.pattern is Pattern.PUSH and not push_reaches(p, goal, later.axis, S.tol.target):
+        if later.axis is not None and not push_reaches(p, goal, later.axis, S.tol.target):
             return True
         return math.dist(p, goal) > 1.5 * math.dist(mine, goal) + S.tol.target
 

@@ -23,7 +23,7 @@ from .presence import ARRAY_ROWS, HumanJudge, HumanView, row_faults, row_faults_
 from .ssm import (HANDOVER_SHARE, person_segments, protective_separation, robot_parts,
                   speed_limit)
 from .support import SupportModel
-from .task import Pattern, TaskSpec
+from .task import TaskSpec
 from .trigger import RateEstimator, contribution_trigger
 from .types import (Decision, Mode, ModeSwitch, Observation, ObservationError, Phase,
                     Presence, Tick, Vec3)
@@ -1256,10 +1256,10 @@ class Engine:
         if later.grasps:
             return False
         goal = later.target_now(ctx)
-        if later.spec.pattern is Pattern.PUSH:
+        axis = later.push_axis
+        if axis is not None:
             # N30: a push moves its object only forward along its axis; off that line (a block
             # moved sideways off the bar) or past its target, the placement comes first.
-            axis = tuple(-v for v in later.offset)
             if ctx.Q is not None:
                 axis = rotate(ctx.Q[later.obj], axis)
             if not push_reaches(ctx.P[later.obj], goal, axis, self._tol.target):

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Callable
 
 from . import expr as E
 from .geometry import box_distance
+from .task import Pattern
 from .types import _short
 
 if TYPE_CHECKING:
@@ -195,6 +196,15 @@ class CompiledSubtask:
     target_key: tuple = ()  # what "the same target" means for Eq. (8)'s silencing
     # per phase, the subtasks (robot index, i) its r̄ refers to: whom a wait in it waits on
     rbar_refs: tuple[frozenset, frozenset, frozenset] = (frozenset(), frozenset(), frozenset())
+
+    @property
+    def push_axis(self) -> Vec3 | None:
+        """For a push: the way it presses, from its contact point toward the object's centre,
+        in the object's frame (paper-notes N30); None for every other pattern."""
+        if self.spec.pattern is not Pattern.PUSH:
+            return None
+        ox, oy, oz = self.offset
+        return (-ox, -oy, -oz)
 
     def target_now(self, c: Ctx) -> Vec3:
         """o_k^{i*} at this tick (moves with ``rel`` when the target is relative)."""
